@@ -1,0 +1,64 @@
+"""Planar geometry shared by plants, metrics and the runner (not the controller's model)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pushmpc.model.robot import wrap_angle
+
+__all__ = ["box_corners", "bumper_gap", "relative_pose", "world_from_robot"]
+
+
+def relative_pose(robot_pose: ArrayLike, object_pose: ArrayLike) -> NDArray[np.float64]:
+    """Object pose in the robot frame Σ_r: ``(p_x, p_y, θ_o − θ_r)`` [m, m, rad]."""
+    r = np.asarray(robot_pose, dtype=float)
+    o = np.asarray(object_pose, dtype=float)
+    c, s = np.cos(r[2]), np.sin(r[2])
+    dx, dy = o[0] - r[0], o[1] - r[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, float(wrap_angle(o[2] - r[2]))])
+
+
+def world_from_robot(robot_pose: ArrayLike, rel: ArrayLike) -> NDArray[np.float64]:
+    """Inverse of :func:`relative_pose`: object pose in Σ_w from its pose in Σ_r."""
+    r = np.asarray(robot_pose, dtype=float)
+    p = np.asarray(rel, dtype=float)
+    c, s = np.cos(r[2]), np.sin(r[2])
+    return np.array([r[0] + c * p[0] - s * p[1], r[1] + s * p[0] + c * p[1],
+                     float(wrap_angle(r[2] + p[2]))])
+
+
+def box_corners(pose: ArrayLike, length: float, width: float) -> NDArray[np.float64]:
+    """The four corners (4, 2) of a ``length × width`` box at ``pose`` (counter-clockwise)."""
+    x, y, th = np.asarray(pose, dtype=float)
+    local = 0.5 * np.array([[-length, -width], [length, -width], [length, width], [-length, width]])
+    c, s = np.cos(th), np.sin(th)
+    R = np.array([[c, -s], [s, c]])
+    return local @ R.T + np.array([x, y])
+
+
+def bumper_gap(
+    robot_pose: ArrayLike,
+    object_pose: ArrayLike,
+    size: tuple[float, float],
+    bumper_offset: float,
+    bumper_width: float,
+) -> tuple[float, float]:
+    """Gap and lateral overlap between the bumper and the box.
+
+    Returns ``(gap, overlap)``: ``gap`` [m] is the smallest x (in Σ_r) of the box's outline
+    within the bumper's lateral span, minus the bumper face position (≤ 0 means touching or
+    penetrating); ``overlap`` [m] is the lateral length of the box's outline that lies within the
+    bumper span (0 when the box is beside the bumper). Used to detect contact from measurements.
+    """
+    rel = relative_pose(robot_pose, object_pose)
+    corners = box_corners(rel, size[0], size[1])
+    half = 0.5 * bumper_width
+    # Sample the outline densely enough for a gap accurate to well below a millimetre.
+    t = np.linspace(0.0, 1.0, 33)[:, None]
+    pts = np.concatenate([corners[i] + t * (corners[(i + 1) % 4] - corners[i]) for i in range(4)])
+    inside = np.abs(pts[:, 1]) <= half
+    if not inside.any():
+        return float("inf"), 0.0
+    ys = pts[inside, 1]
+    return float(pts[inside, 0].min() - bumper_offset), float(ys.max() - ys.min())
