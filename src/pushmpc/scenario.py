@@ -270,8 +270,13 @@ def _check_semantics(sc: Scenario) -> None:
 
 def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario`."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario: expected a table, got {data!r}")
     data = dict(data)
-    task = dict(data.get("task", {}))
+    task = data.get("task", {})
+    if not isinstance(task, dict):
+        raise ScenarioError(f"task: expected a table, got {task!r}")
+    task = dict(task)
     if "segments" not in task:
         raise ScenarioError("task.segments: required (at least one [[task.segments]] table)")
     data["task"] = task

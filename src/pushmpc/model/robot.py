@@ -45,9 +45,10 @@ def unicycle_dynamics(xi: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
     """Second-order unicycle, paper eq. (motionmodel): ξ̇ = (v cos θ, v sin θ, ω, a, ε)."""
     xi = np.asarray(xi, dtype=float)
     u = np.asarray(u, dtype=float)
-    th, v, w = xi[..., 2], xi[..., 3], xi[..., 4]
-    one = np.ones_like(v)
-    return np.stack([v * np.cos(th), v * np.sin(th), w, u[..., 0] * one, u[..., 1] * one], axis=-1)
+    shape = np.broadcast_shapes(xi.shape[:-1], u.shape[:-1])
+    th, v, w = (np.broadcast_to(xi[..., i], shape) for i in (2, 3, 4))
+    a, eps = (np.broadcast_to(u[..., i], shape) for i in (0, 1))
+    return np.stack([v * np.cos(th), v * np.sin(th), w, a, eps], axis=-1)
 
 
 def tracking_error(xi: ArrayLike, xi_d: ArrayLike) -> NDArray[np.float64]:
@@ -73,17 +74,14 @@ def error_dynamics(e: ArrayLike, u: ArrayLike, v: ArrayLike) -> NDArray[np.float
     e = np.asarray(e, dtype=float)
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
-    ex, ey, eth, ev, ew = (e[..., i] for i in range(5))
-    vd, wd, dvd, dwd = (v[..., i] for i in range(4))
+    shape = np.broadcast_shapes(e.shape[:-1], u.shape[:-1], v.shape[:-1])
+    ex, ey, eth, ev, ew = (np.broadcast_to(e[..., i], shape) for i in range(5))
+    vd, wd, dvd, dwd = (np.broadcast_to(v[..., i], shape) for i in range(4))
+    a, eps = (np.broadcast_to(u[..., i], shape) for i in range(2))
     speed = ev + vd
     return np.stack(
-        [
-            np.cos(eth) * speed - vd + ey * wd,
-            np.sin(eth) * speed - ex * wd,
-            ew + 0.0 * vd,
-            u[..., 0] - dvd,
-            u[..., 1] - dwd,
-        ],
+        [np.cos(eth) * speed - vd + ey * wd, np.sin(eth) * speed - ex * wd, ew, a - dvd,
+         eps - dwd],
         axis=-1,
     )
 

@@ -1,0 +1,414 @@
+"""The paper's linear time-varying MPC with the pushing constraint (Algorithm 1).
+
+Per control step ``k`` (paper, Algorithm 1):
+
+1. the previous velocity command is being applied; the error ``e[k]`` is formed from the measured
+   pose and the commanded velocity, ``v[k]`` from the reference;
+2. **predict**: the nonlinear error dynamics (paper eq. (emodel)) are integrated (RK4) over the
+   horizon with the previous solution shifted by one step, giving ``ẽ[k+i]``;
+3. **linearize**: ``A(ẽ, v)`` analytically, then exact ZOH (Van Loan) at every horizon step; the
+   affine term ``c_i = ẽ_{i+1} − A_i ẽ_i − B_i ũ_i`` makes the LTV model exact along the
+   prediction (the paper's ``B_v v`` term is contained in it);
+4. **QP**: the sparse QP below, built once, updated in place, solved with OSQP;
+5. ``(v, ω) ← (v, ω) + T_s u[k]``.
+
+Decision variables per horizon step ``i = 0 … p−1`` (sparse, "simultaneous" form):
+``u_i = (a, ε)``, ``f_i = (f_1R, f_1L, f_2R, f_2L) ≥ 0`` (paper's z), the predicted error
+``e_{i+1}``, slacks ``s⁺_i, s⁻_i ≥ 0`` of the pushing equality and ``d_i ≥ 0`` of the rate limits.
+
+Cost (paper's J): ``Σ e_iᵀQe_i + u_iᵀR_u u_i + Δu_iᵀR_Δu Δu_i + e_pᵀPe_p + ρ·1ᵀ(s⁺ + s⁻ + d)``.
+
+Pushing constraint (paper eq. (pushingconstraint)) written in the robot frame Σ_r, where it is
+exactly linear: with ``(p_x, p_y)`` the measured object position in Σ_r, the object's twist if
+rigidly attached to the robot is ``(v − ω p_y, ω p_x, ω)``, and it must equal ``H G_r f`` with
+``G_r`` the line-contact grasp matrix in Σ_r and ``H`` the limit surface. ``f_i`` is paired with
+the velocity ``e_{v,ω; i+1}`` that ``u_i`` produces, i.e. the velocity applied during step i+1.
+The equality is kept as an equality with an exact L1 penalty (``s⁺ − s⁻``) so the QP is never
+infeasible. Bounds: ``|a| ≤ a_max``, ``|ε| ≤ ε_max`` (hard); ``|Δu| ≤ Δu_max`` (soft, slack d).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from pushmpc.control.qp import SparseBlocks
+from pushmpc.geometry import relative_pose
+from pushmpc.model.contact import rectangle_grasp_matrix
+from pushmpc.model.discretize import discretize
+from pushmpc.model.limit_surface import LimitSurface
+from pushmpc.model.robot import B_U, error_jacobians, tracking_error
+from pushmpc.reference import PathReference
+from pushmpc.scenario import Scenario
+
+__all__ = ["LTVMPC", "MPCSettings", "StepInfo"]
+
+NX, NU, NF, NS = 5, 2, 4, 3
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Numerical settings of :class:`LTVMPC` (see :class:`pushmpc.scenario.ControllerSpec`)."""
+
+    horizon: int = 20
+    Ts: float = 0.1
+    pushing_constraint: bool = True
+    Q: tuple[float, ...] = (15.0, 20.0, 5.0, 1.0, 1.0)
+    terminal_scale: float = 50.0
+    R_u: tuple[float, ...] = (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3)
+    R_du: tuple[float, ...] = (0.1, 0.1)
+    slack_weight: float = 1e4
+    eps: float = 1e-4
+    max_iter: int = 4000
+    a_max: float = 0.3
+    eps_max: float = math.radians(100.0)
+    da_max: float = 0.15
+    deps_max: float = 0.9
+    v_max: float = 1.2
+    w_max: float = math.radians(300.0)
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> MPCSettings:
+        c, r = sc.controller, sc.robot
+        return cls(
+            horizon=c.horizon, Ts=c.Ts, pushing_constraint=c.pushing_constraint, Q=c.Q,
+            terminal_scale=c.terminal_scale, R_u=c.R_u, R_du=c.R_du,
+            slack_weight=c.slack_weight, eps=c.eps, max_iter=c.max_iter, a_max=r.max_accel,
+            eps_max=r.max_ang_accel, da_max=r.max_jerk * c.Ts, deps_max=r.max_ang_jerk * c.Ts,
+            v_max=r.max_speed, w_max=r.max_turn_rate,
+        )
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one controller step did (logged every step)."""
+
+    status: str
+    """Solver status ("solved", …) or the fallback used ("fallback-shift", "fallback-brake")."""
+    iterations: int
+    push_slack: float
+    """Σ |s⁺ − s⁻| over the horizon: violation of the pushing equality [m/s, rad/s]."""
+    rate_slack: float
+    """Σ d over the horizon: violation of the rate limits [m/s², rad/s²]."""
+    solve_time: float
+    """Wall time of the QP update + solve [s]."""
+    step_time: float
+    """Wall time of the whole step: predict, linearize, discretize, update, solve [s]."""
+    a: float
+    eps: float
+    forces: tuple[float, float, float, float]
+    """First-step contact forces f_c in units of the sliding force f_max (dimensionless)."""
+
+
+def _f_scalar(x: list[float], vv: list[float], a: float, eps: float) -> list[float]:
+    """Paper eq. (emodel) on plain floats (hot loop of the prediction)."""
+    vd, wd, dvd, dwd = vv
+    speed = x[3] + vd
+    return [math.cos(x[2]) * speed - vd + x[1] * wd, math.sin(x[2]) * speed - x[0] * wd, x[4],
+            a - dvd, eps - dwd]
+
+
+def _rk4_rollout(
+    e0: NDArray[np.float64], U: NDArray[np.float64], V: NDArray[np.float64], Ts: float
+) -> NDArray[np.float64]:
+    """Integrate paper eq. (emodel) with RK4, one step per Ts; ``V`` holds v at half-steps.
+
+    Scalar code (``math``) because it runs sequentially on 5-vectors; equivalent to
+    :func:`pushmpc.model.robot.error_dynamics` (tested).
+    """
+    p = U.shape[0]
+    out = np.empty((p + 1, NX))
+    out[0] = e0
+    x = [float(c) for c in e0]
+    h = Ts
+    Vl = V.tolist()
+    Ul = U.tolist()
+    for i in range(p):
+        a, eps = Ul[i]
+        k1 = _f_scalar(x, Vl[2 * i], a, eps)
+        k2 = _f_scalar([x[j] + 0.5 * h * k1[j] for j in range(5)], Vl[2 * i + 1], a, eps)
+        k3 = _f_scalar([x[j] + 0.5 * h * k2[j] for j in range(5)], Vl[2 * i + 1], a, eps)
+        k4 = _f_scalar([x[j] + h * k3[j] for j in range(5)], Vl[2 * i + 2], a, eps)
+        x = [x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) for j in range(5)]
+        out[i + 1] = x
+    return out
+
+
+class LTVMPC:
+    """LTV-MPC for pushing (paper, Section "MPC Controller Formulation" and Algorithm 1).
+
+    ``reference`` gives ξ_d(t) and v(t); ``limit_surface``, ``object_size``, ``mu_pusher``,
+    ``bumper_width`` define the pushing constraint; ``v_nom`` scales the contact forces (f_c = 1 is
+    the sliding force at ``v_nom``).
+    """
+
+    def __init__(
+        self,
+        settings: MPCSettings,
+        reference: PathReference,
+        limit_surface: LimitSurface,
+        object_size: tuple[float, float],
+        mu_pusher: float,
+        bumper_width: float,
+        v_nom: float,
+    ) -> None:
+        self.s = settings
+        self.reference = reference
+        self.ls = limit_surface
+        self.object_size = (float(object_size[0]), float(object_size[1]))
+        self.mu = float(mu_pusher)
+        self.bumper_width = float(bumper_width)
+        self.Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
+        self.p = settings.horizon
+        self.c = bool(settings.pushing_constraint)
+        self._build()
+        self.reset()
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario, reference: PathReference) -> LTVMPC:
+        o = sc.object
+        if o.pressure == "corners":
+            f = o.mu_ground * o.mass * 9.81
+            ls = LimitSurface(f, f * 0.5 * math.hypot(*o.size))
+        else:
+            ls = LimitSurface.rectangle(o.size[0], o.size[1], o.mass, o.mu_ground)
+        return cls(MPCSettings.from_scenario(sc), reference, ls, o.size, o.mu_pusher,
+                   sc.robot.bumper_width, sc.task.speed)
+
+    # ------------------------------------------------------------------ layout
+    def _build(self) -> None:
+        p, c = self.p, self.c
+        s = self.s
+        nf, ns = (NF, NS) if c else (0, 0)
+        stage = NU + nf + 2 * ns + NU + NX
+        self.stage = stage
+        self.iu = np.arange(p)[:, None] * stage + np.arange(NU)
+        self.if_ = np.arange(p)[:, None] * stage + NU + np.arange(nf)
+        self.isp = np.arange(p)[:, None] * stage + NU + nf + np.arange(ns)
+        self.ism = np.arange(p)[:, None] * stage + NU + nf + ns + np.arange(ns)
+        self.id = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + np.arange(NU)
+        self.ie = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + NU + np.arange(NX)
+        n = p * stage
+        self.n = n
+
+        # ---- cost
+        Q = np.diag(s.Q)
+        P = s.terminal_scale * Q
+        Ru = np.asarray(s.R_u, dtype=float)
+        Rdu = np.diag(s.R_du)
+        Pm = sp.lil_matrix((n, n))
+        for i in range(p):
+            ie = self.ie[i]
+            Pm[np.ix_(ie, ie)] = 2.0 * (P if i == p - 1 else Q)
+            iu = self.iu[i]
+            Pm[np.ix_(iu, iu)] = 2.0 * np.diag(Ru[:NU]) + 2.0 * Rdu * (2.0 if i < p - 1 else 1.0)
+            if i > 0:
+                Pm[np.ix_(iu, self.iu[i - 1])] = -2.0 * Rdu
+                Pm[np.ix_(self.iu[i - 1], iu)] = -2.0 * Rdu
+            if c:
+                Pm[np.ix_(self.if_[i], self.if_[i])] = 2.0 * np.diag(Ru[NU:NU + NF])
+        self.Rdu = Rdu
+        self.P = sp.triu(Pm.tocsc(), format="csc")
+        q = np.zeros(n)
+        if c:
+            q[self.isp.ravel()] = s.slack_weight
+            q[self.ism.ravel()] = s.slack_weight
+        q[self.id.ravel()] = s.slack_weight
+        self.q0 = q
+
+        # ---- constraints
+        rows = 0
+        self.r_dyn = rows + np.arange(p * NX).reshape(p, NX)
+        rows += p * NX
+        if c:
+            self.r_push = rows + np.arange(p * NS).reshape(p, NS)
+            rows += p * NS
+        self.r_rlo = rows + np.arange(p * NU).reshape(p, NU)
+        rows += p * NU
+        self.r_rhi = rows + np.arange(p * NU).reshape(p, NU)
+        rows += p * NU
+        self.r_box = rows + np.arange(n)
+        rows += n
+        m = rows
+        B = SparseBlocks(m, n)
+        I5, I2 = np.eye(NX), np.eye(NU)
+        for i in range(p):
+            B.add(self.r_dyn[i, 0], self.ie[i, 0], I5)
+        for i in range(1, p):
+            B.add(self.r_dyn[i, 0], self.ie[i - 1, 0], -I5, group="Ad")
+        for i in range(p):
+            B.add(self.r_dyn[i, 0], self.iu[i, 0], -np.ones((NX, NU)), group="Bd")
+        if c:
+            for i in range(p):
+                # twist rows act on (e_v, e_ω) of e_{i+1}
+                B.add(self.r_push[i, 0], self.ie[i, 3], np.ones((NS, 2)), group="Me")
+            for i in range(p):
+                B.add(self.r_push[i, 0], self.if_[i, 0], np.ones((NS, NF)), group="W")
+            for i in range(p):
+                B.add(self.r_push[i, 0], self.isp[i, 0], -np.eye(NS))
+                B.add(self.r_push[i, 0], self.ism[i, 0], np.eye(NS))
+        for i in range(p):
+            B.add(self.r_rlo[i, 0], self.iu[i, 0], I2)
+            B.add(self.r_rlo[i, 0], self.id[i, 0], I2)
+            B.add(self.r_rhi[i, 0], self.iu[i, 0], I2)
+            B.add(self.r_rhi[i, 0], self.id[i, 0], -I2)
+            if i > 0:
+                B.add(self.r_rlo[i, 0], self.iu[i - 1, 0], -I2)
+                B.add(self.r_rhi[i, 0], self.iu[i - 1, 0], -I2)
+        B.add(self.r_box[0], 0, np.eye(n))
+        self.blocks = B
+        self.A = B.freeze()
+        self.ix_Ad = B.data_index("Ad")
+        self.ix_Bd = B.data_index("Bd")
+        if c:
+            self.ix_Me = B.data_index("Me")
+            self.ix_W = B.data_index("W")
+        self.Ax = self.A.data.copy()
+
+        inf = np.inf
+        l = np.zeros(m)
+        u = np.zeros(m)
+        l[self.r_rlo] = -s.da_max, -s.deps_max
+        u[self.r_rlo] = inf
+        l[self.r_rhi] = -inf
+        u[self.r_rhi] = s.da_max, s.deps_max
+        lb = np.full(n, -inf)
+        ub = np.full(n, inf)
+        lb[self.iu] = -s.a_max, -s.eps_max
+        ub[self.iu] = s.a_max, s.eps_max
+        for idx in (self.if_, self.isp, self.ism, self.id):
+            lb[idx.ravel()] = 0.0
+        l[self.r_box] = lb
+        u[self.r_box] = ub
+        self.l, self.u = l, u
+
+        self.solver = osqp.OSQP()
+        self.solver.setup(
+            self.P, self.q0.copy(), self.A, l, u, eps_abs=s.eps, eps_rel=s.eps,
+            max_iter=s.max_iter, warm_starting=True, polishing=False, verbose=False,
+            adaptive_rho=True, check_termination=10,
+        )
+        # shift map: stage i+1 → stage i, last stage repeated
+        src = np.concatenate([np.arange(1, p), [p - 1]])
+        self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
+        """Forget the previous plan; the robot's current velocity command is ``(v, ω)``."""
+        self.v_cmd = float(v)
+        self.w_cmd = float(omega)
+        self.u_prev = np.zeros(NU)
+        self.x_prev: NDArray[np.float64] | None = None
+        self.y_prev: NDArray[np.float64] | None = None
+        self.failures = 0
+
+    @property
+    def command(self) -> tuple[float, float]:
+        """Velocity command ``(v, ω)`` to send at the next step [m/s, rad/s]."""
+        return self.v_cmd, self.w_cmd
+
+    # ------------------------------------------------------------------ step
+    def error(self, t: float, robot_pose: ArrayLike) -> NDArray[np.float64]:
+        """``e[k]`` from the measured pose and the commanded velocity (paper eq. (errordef))."""
+        xi_d, _ = self.reference.robot(t)
+        r = np.asarray(robot_pose, dtype=float)
+        xi = np.array([r[0], r[1], r[2], self.v_cmd, self.w_cmd])
+        return tracking_error(xi, xi_d)
+
+    def step(self, t: float, robot_pose: ArrayLike, object_pose: ArrayLike) -> StepInfo:
+        """One pass of Algorithm 1 at time ``t``; updates :attr:`command`."""
+        t_start = time.perf_counter()
+        s, p, Ts = self.s, self.p, self.s.Ts
+        e0 = self.error(t, robot_pose)
+        times = t + 0.5 * Ts * np.arange(2 * p + 1)
+        _, V = self.reference.robot(times)
+        Vk = V[0::2]  # v at t_k + i Ts, i = 0..p
+
+        # predict with the shifted previous solution
+        if self.x_prev is not None:
+            U_tilde = self.x_prev[self.shift_idx][self.iu]
+        else:
+            U_tilde = np.zeros((p, NU))
+        E = _rk4_rollout(e0, U_tilde, V, Ts)
+
+        # linearize + discretize (batched)
+        Ac, _ = error_jacobians(E[:-1], Vk[:-1])
+        Ad, Bd = discretize(Ac, B_U, Ts)
+        cvec = E[1:] - np.einsum("pij,pj->pi", Ad, E[:-1]) - np.einsum("pij,pj->pi", Bd, U_tilde)
+
+        # update the QP in place
+        Ax = self.Ax
+        Ax[self.ix_Ad] = -Ad[1:].ravel()
+        Ax[self.ix_Bd] = -Bd.ravel()
+        l, u = self.l, self.u
+        beq = cvec.copy()
+        beq[0] += Ad[0] @ e0
+        l[self.r_dyn] = beq
+        u[self.r_dyn] = beq
+        if self.c:
+            rel = relative_pose(robot_pose, object_pose)
+            px, py = float(rel[0]), float(rel[1])
+            L, Wd = self.object_size
+            lim = 0.5 * (Wd + self.bumper_width) - 0.01
+            py_g = min(max(py, -lim), lim)
+            G = rectangle_grasp_matrix(0.0, self.mu, L, Wd, py_g, self.bumper_width)
+            W = self.Hv @ G
+            Me = np.array([[1.0, -py], [0.0, px], [0.0, 1.0]])
+            Ax[self.ix_Me] = np.tile(Me.ravel(), p)
+            Ax[self.ix_W] = np.tile((-W).ravel(), p)
+            vd, wd = Vk[1:, 0], Vk[1:, 1]
+            twist_d = np.stack([vd - py * wd, px * wd, wd], axis=-1)
+            l[self.r_push] = -twist_d
+            u[self.r_push] = -twist_d
+        q = self.q0.copy()
+        q[self.iu[0]] = -2.0 * (self.Rdu @ self.u_prev)
+        lo0 = np.array([-s.da_max, -s.deps_max]) + self.u_prev
+        hi0 = np.array([s.da_max, s.deps_max]) + self.u_prev
+        l[self.r_rlo[0]] = lo0
+        u[self.r_rhi[0]] = hi0
+
+        t_solve = time.perf_counter()
+        self.solver.update(q=q, l=l, u=u, Ax=Ax)
+        if self.x_prev is not None:
+            self.solver.warm_start(x=self.x_prev[self.shift_idx], y=self.y_prev)
+        res = self.solver.solve(raise_error=False)
+        solve_time = time.perf_counter() - t_solve
+        status = res.info.status
+        ok = status == "solved" and res.x is not None and np.all(np.isfinite(res.x))
+
+        if ok:
+            x = res.x
+            self.x_prev, self.y_prev = x.copy(), res.y.copy()
+            self.failures = 0
+            a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
+            push = float(np.abs(x[self.isp] - x[self.ism]).sum()) if self.c else 0.0
+            rate = float(x[self.id].sum())
+            forces = tuple(float(f) for f in x[self.if_[0]]) if self.c else (0.0,) * 4
+        else:
+            self.failures += 1
+            push = rate = float("nan")
+            forces = (float("nan"),) * 4
+            if self.x_prev is not None and self.failures <= p:
+                x = self.x_prev[self.shift_idx]
+                self.x_prev = x
+                a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
+                status = f"fallback-shift({status})"
+            else:
+                a = -math.copysign(min(abs(self.v_cmd) / Ts, s.a_max), self.v_cmd)
+                eps = -math.copysign(min(abs(self.w_cmd) / Ts, s.eps_max), self.w_cmd)
+                self.x_prev = None
+                status = f"fallback-brake({status})"
+        a = min(max(a, -s.a_max), s.a_max)
+        eps = min(max(eps, -s.eps_max), s.eps_max)
+        self.u_prev = np.array([a, eps])
+        self.v_cmd = min(max(self.v_cmd + Ts * a, -s.v_max), s.v_max)
+        self.w_cmd = min(max(self.w_cmd + Ts * eps, -s.w_max), s.w_max)
+        iters = int(res.info.iter) if res.info.iter is not None else 0
+        return StepInfo(status, iters, push, rate, solve_time, time.perf_counter() - t_start,
+                        a, eps, forces)  # type: ignore[arg-type]

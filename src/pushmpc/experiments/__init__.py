@@ -1,0 +1,1 @@
+"""Closed-loop runs, metrics and the paper's experiments."""

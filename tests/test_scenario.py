@@ -1,0 +1,318 @@
+"""Scenario files (DESIGN.md §4: settings validated once, frozen, errors name the field and the
+allowed values)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from pushmpc.scenario import ScenarioError, load_scenario, scenario_from_dict
+
+VALID_TOML = """
+name = "straight-then-left"
+plant = "mujoco"
+duration = 42.5
+seed = 7
+
+[robot]
+bumper_offset = 0.3
+max_speed = 0.8
+
+[object]
+size = [0.4, 0.25]
+mass = 3.5
+mu_pusher = 0.0
+pressure = "corners"
+
+[task]
+speed = 0.2
+start = [1.0, -2.0, 0.5]
+initial_error = [0.01, -0.02, 0.05, 0, 0]
+
+[[task.segments]]
+kind = "line"
+length = 2.0
+
+[[task.segments]]
+kind = "arc"
+radius = 1.5
+angle_deg = -90
+
+[controller]
+horizon = 30
+Ts = 0.05
+pushing_constraint = false
+Q = [1, 2, 3, 4, 5]
+
+[mujoco]
+timestep = 0.001
+noslip_iterations = 0
+"""
+
+
+def _minimal() -> dict:
+    return {"task": {"segments": [{"kind": "line", "length": 1.0}]}}
+
+
+def _with(path: str, value) -> dict:
+    """The minimal scenario with one dotted key set (``"object.mass"``, ``"duration"``)."""
+    data = _minimal()
+    *sections, key = path.split(".")
+    d = data
+    for sec in sections:
+        d = d.setdefault(sec, {})
+    d[key] = value
+    return data
+
+
+def _error(data: dict) -> str:
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(data)
+    return str(info.value)
+
+
+# --------------------------------------------------------------------------- valid files
+
+
+def test_load_valid_toml(tmp_path: Path) -> None:
+    p = tmp_path / "sc.toml"
+    p.write_text(VALID_TOML, encoding="utf-8")
+    sc = load_scenario(p)
+    assert sc.name == "straight-then-left"
+    assert sc.plant == "mujoco"
+    assert sc.duration == 42.5 and sc.seed == 7
+    assert sc.robot.bumper_offset == 0.3 and sc.robot.max_speed == 0.8
+    assert sc.object.size == (0.4, 0.25) and sc.object.mass == 3.5
+    assert sc.object.mu_pusher == 0.0 and sc.object.pressure == "corners"
+    assert sc.task.speed == 0.2 and sc.task.start == (1.0, -2.0, 0.5)
+    assert sc.task.initial_error == (0.01, -0.02, 0.05, 0.0, 0.0)
+    assert all(isinstance(x, float) for x in sc.task.initial_error)  # TOML ints → floats
+    assert len(sc.task.segments) == 2
+    line, arc = sc.task.segments
+    assert (line.kind, line.length) == ("line", 2.0)
+    assert (arc.kind, arc.radius, arc.angle_deg) == ("arc", 1.5, -90.0)
+    assert sc.controller.horizon == 30 and isinstance(sc.controller.horizon, int)
+    assert sc.controller.Ts == 0.05 and sc.controller.pushing_constraint is False
+    assert sc.controller.Q == (1.0, 2.0, 3.0, 4.0, 5.0)
+    assert sc.mujoco.timestep == 0.001 and sc.mujoco.noslip_iterations == 0
+    # Untouched fields keep their defaults.
+    assert sc.robot.bumper_width == 0.40 and sc.object.mu_ground == 0.5
+    # str paths work too.
+    assert load_scenario(str(p)) == sc
+
+
+def test_defaults_from_minimal_scenario() -> None:
+    sc = scenario_from_dict(_minimal())
+    assert sc.plant == "quasistatic" and sc.duration == 30.0 and sc.seed == 0
+    # Pioneer 3-DX defaults (RobotSpec docstring: datasheet and ARIA p3dx.p).
+    assert sc.robot.wheel_radius == 0.0975 and sc.robot.max_speed == 1.2
+    assert math.isclose(sc.robot.max_turn_rate, math.radians(300.0), rel_tol=1e-15)
+    assert math.isclose(sc.robot.max_ang_accel, math.radians(100.0), rel_tol=1e-15)
+    assert sc.robot.max_accel == 0.3
+    assert sc.object.size == (0.3, 0.3) and sc.object.mass == 2.0
+    assert sc.object.mu_ground == 0.5 and sc.object.mu_pusher == 0.3
+    # The paper's gains (DESIGN.md §2): Q, P = 50 Q, R_u, R_Δu, Ts = 0.1 s.
+    c = sc.controller
+    assert c.Q == (15.0, 20.0, 5.0, 1.0, 1.0) and c.terminal_scale == 50.0
+    assert c.R_u == (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3) and c.R_du == (0.1, 0.1)
+    assert c.Ts == 0.1 and c.pushing_constraint is True
+    assert sc.task.start == (0.0, 0.0, 0.0) and sc.task.initial_error == (0.0,) * 5
+
+
+def test_scenario_is_frozen() -> None:
+    sc = scenario_from_dict(_minimal())
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.duration = 5.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.object.mass = 5.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.task.segments[0].length = 5.0  # type: ignore[misc]
+    assert isinstance(sc.task.segments, tuple) and isinstance(sc.controller.Q, tuple)
+    sc2 = sc.with_(duration=5.0)
+    assert sc2.duration == 5.0 and sc.duration == 30.0
+
+
+def test_input_dict_not_mutated() -> None:
+    data = _minimal()
+    scenario_from_dict(data)
+    assert data == _minimal()
+
+
+def test_boundary_values_accepted() -> None:
+    # Closed bounds are inclusive; mu_pusher = 0 (frictionless bumper) is allowed.
+    assert scenario_from_dict(_with("controller.horizon", 1)).controller.horizon == 1
+    assert scenario_from_dict(_with("controller.horizon", 500)).controller.horizon == 500
+    assert scenario_from_dict(_with("object.mu_pusher", 0.0)).object.mu_pusher == 0.0
+    assert scenario_from_dict(_with("seed", 2**31 - 1)).seed == 2**31 - 1
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def test_unknown_top_level_key() -> None:
+    msg = _error(_with("durtion", 10.0))
+    assert msg.startswith("durtion:") and "unknown key" in msg
+    assert "duration" in msg  # lists the allowed keys
+
+
+def test_unknown_key_in_section() -> None:
+    msg = _error(_with("object.mas", 1.0))
+    assert msg.startswith("object.mas:") and "unknown key" in msg and "mass" in msg
+    msg = _error({"task": {"segments": [{"kind": "line", "length": 1.0, "lenght": 2.0}]}})
+    assert msg.startswith("task.segments[0].lenght:")
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "allowed"),
+    [
+        ("object.mass", 0.0, "(0.0, 1000.0]"),
+        ("object.mass", -1.0, "(0.0, 1000.0]"),
+        ("object.mu_pusher", 3.5, "[0.0, 3.0]"),
+        ("controller.horizon", 0, "[1, 500]"),
+        ("controller.Ts", 5.0, "[0.001, 2.0]"),
+        ("duration", 0.0, "(0.0, 100000.0]"),
+        ("seed", -1, "[0, 2147483647]"),
+        ("robot.max_speed", 11.0, "(0.0, 10.0]"),
+    ],
+)
+def test_out_of_range_names_field_and_range(path: str, value, allowed: str) -> None:
+    msg = _error(_with(path, value))
+    assert msg.startswith(f"{path}:")
+    assert "out of range" in msg and allowed in msg
+
+
+def test_out_of_range_tuple_element_names_index() -> None:
+    msg = _error(_with("object.size", [0.3, 0.001]))
+    assert msg.startswith("object.size[1]:") and "[0.01, 5.0]" in msg
+    msg = _error(_with("controller.Q", [1, 2, 3, 4, -1]))
+    assert msg.startswith("controller.Q[4]:") and "[0.0, 100000000.0]" in msg
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "expect"),
+    [
+        ("duration", "long", "expected a number"),
+        ("duration", True, "expected a number"),
+        ("controller.horizon", 20.5, "expected an integer"),
+        ("controller.pushing_constraint", 1, "expected true or false"),
+        ("name", 3, "expected a string"),
+        ("object.size", [0.3], "expected a list of 2 numbers"),
+        ("object.size", 0.3, "expected a list of 2 numbers"),
+        ("robot", 5, "expected a table"),
+        ("duration", math.inf, "finite"),
+        ("duration", math.nan, "finite"),
+    ],
+)
+def test_wrong_type_names_field(path: str, value, expect: str) -> None:
+    msg = _error(_with(path, value))
+    assert msg.startswith(f"{path}:") and expect in msg
+
+
+def test_task_section_of_wrong_type_is_scenario_error() -> None:
+    # `task = 5` in a TOML file: must be reported as a ScenarioError naming "task", like
+    # `robot = 5` is, not leak a TypeError from the pre-check of task.segments.
+    msg = _error({"task": 5})
+    assert msg.startswith("task")
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "allowed"),
+    [
+        ("plant", "gazebo", ["quasistatic", "mujoco"]),
+        ("object.pressure", "edges", ["uniform", "corners"]),
+        ("controller.solver", "gurobi", ["osqp"]),
+    ],
+)
+def test_bad_choice_lists_allowed_values(path: str, value: str, allowed: list[str]) -> None:
+    msg = _error(_with(path, value))
+    assert msg.startswith(f"{path}:") and repr(value) in msg
+    for a in allowed:
+        assert a in msg
+
+
+def test_bad_segment_kind_lists_allowed_values() -> None:
+    msg = _error({"task": {"segments": [{"kind": "spline", "length": 1.0}]}})
+    assert msg.startswith("task.segments[0].kind:") and "line" in msg and "arc" in msg
+
+
+def test_missing_segment_kind() -> None:
+    msg = _error({"task": {"segments": [{"kind": "line", "length": 1.0}, {"length": 1.0}]}})
+    assert msg.startswith("task.segments[1].kind:") and "required" in msg
+
+
+@pytest.mark.parametrize(
+    "data",
+    [{}, {"task": {}}, {"task": {"speed": 0.2}}],
+    ids=["no-task", "empty-task", "task-without-segments"],
+)
+def test_missing_segments(data: dict) -> None:
+    msg = _error(data)
+    assert msg.startswith("task.segments:") and "required" in msg
+
+
+@pytest.mark.parametrize("segments", [[], "line", [1.0]])
+def test_segments_of_wrong_shape(segments) -> None:
+    msg = _error({"task": {"segments": segments}})
+    assert msg.startswith("task.segments")
+
+
+def test_arc_radius_must_exceed_axle_to_object_distance() -> None:
+    # Default bumper_offset 0.25 m + half the default 0.3 m object = 0.400 m.
+    msg = _error({"task": {"segments": [{"kind": "arc", "radius": 0.3, "angle_deg": 90}]}})
+    assert msg.startswith("task.segments[0].radius:") and "0.400" in msg
+    # Exactly the distance is still refused; a bigger bumper offset moves the limit.
+    _error({"task": {"segments": [{"kind": "arc", "radius": 0.4, "angle_deg": 90}]}})
+    data = {"robot": {"bumper_offset": 0.5},
+            "task": {"segments": [{"kind": "arc", "radius": 0.6, "angle_deg": 90}]}}
+    msg = _error(data)
+    assert msg.startswith("task.segments[0].radius:") and "0.650" in msg
+    ok = scenario_from_dict(
+        {"task": {"segments": [{"kind": "arc", "radius": 0.41, "angle_deg": 90}]}})
+    assert ok.task.segments[0].radius == 0.41
+
+
+@pytest.mark.parametrize(
+    ("segment", "prefix"),
+    [
+        ({"kind": "line"}, "task.segments[0].length:"),
+        ({"kind": "line", "length": 1.0, "radius": 2.0}, "task.segments[0]:"),
+        ({"kind": "arc", "radius": 2.0}, "task.segments[0].angle_deg:"),
+        ({"kind": "arc", "radius": 2.0, "angle_deg": 45, "length": 1.0},
+         "task.segments[0].length:"),
+    ],
+)
+def test_segment_semantics(segment: dict, prefix: str) -> None:
+    msg = _error({"task": {"segments": [segment]}})
+    assert msg.startswith(prefix)
+
+
+def test_unreadable_file(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(ScenarioError, match=re.escape(str(missing))) as info:
+        load_scenario(missing)
+    assert "cannot read" in str(info.value)
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario(tmp_path)  # a directory
+
+
+def test_invalid_toml(tmp_path: Path) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text('name = "x"\n[task\n', encoding="utf-8")
+    with pytest.raises(ScenarioError, match="invalid TOML") as info:
+        load_scenario(p)
+    assert str(p) in str(info.value)
+
+
+def test_error_from_file_names_field(tmp_path: Path) -> None:
+    p = tmp_path / "sc.toml"
+    p.write_text(VALID_TOML.replace("mass = 3.5", "mass = -3.5"), encoding="utf-8")
+    with pytest.raises(ScenarioError, match=re.escape("object.mass: -3.5 is out of range")):
+        load_scenario(p)
+
+
+def test_scenario_error_is_value_error() -> None:
+    assert issubclass(ScenarioError, ValueError)
