@@ -118,7 +118,7 @@ class ControllerSpec:
     horizon: int = _f(20, "prediction horizon p [steps]", lo=1, hi=500)
     Ts: float = _f(0.1, "control period [s]", lo=0.001, hi=2.0)
     pushing_constraint: bool = _f(True, "enforce the pushing (friction-cone) constraint")
-    solver: str = _f("osqp", "QP solver", choices=("osqp",))
+    solver: str = _f("piqp", "QP solver backend", choices=("piqp", "osqp"))
     Q: tuple[float, float, float, float, float] = _f((15.0, 20.0, 5.0, 1.0, 1.0),
                                                      "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
     terminal_scale: float = _f(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)
@@ -127,9 +127,9 @@ class ControllerSpec:
         hi=1e8, n=6)
     R_du: tuple[float, float] = _f((0.1, 0.1), "rate weights diag(R_Δu) on (Δa, Δε)", lo=0.0,
                                    hi=1e8, n=2)
-    slack_weight: float = _f(1e4, "exact-penalty weight on pushing/rate-limit slacks", lo=0.0,
+    slack_weight: float = _f(1e4, "L1 penalty on the pushing slacks", lo=0.0,
                              lo_open=True, hi=1e12)
-    eps: float = _f(1e-4, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
+    eps: float = _f(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
     max_iter: int = _f(4000, "QP solver iteration limit", lo=10, hi=10**6)
 
 

@@ -9,14 +9,15 @@ Per control step ``k`` (paper, Algorithm 1):
 3. **linearize**: ``A(ẽ, v)`` analytically, then exact ZOH (Van Loan) at every horizon step; the
    affine term ``c_i = ẽ_{i+1} − A_i ẽ_i − B_i ũ_i`` makes the LTV model exact along the
    prediction (the paper's ``B_v v`` term is contained in it);
-4. **QP**: the sparse QP below, built once, updated in place, solved with OSQP;
+4. **QP**: the sparse QP below, built once, updated in place, solved with PIQP (default) or
+   OSQP;
 5. ``(v, ω) ← (v, ω) + T_s u[k]``.
 
 Decision variables per horizon step ``i = 0 … p−1`` (sparse, "simultaneous" form):
 ``u_i = (a, ε)``, ``f_i = (f_1R, f_1L, f_2R, f_2L) ≥ 0`` (paper's z), the predicted error
-``e_{i+1}``, slacks ``s⁺_i, s⁻_i ≥ 0`` of the pushing equality and ``d_i ≥ 0`` of the rate limits.
+``e_{i+1}`` and the slacks ``s⁺_i, s⁻_i ≥ 0`` of the pushing equality.
 
-Cost (paper's J): ``Σ e_iᵀQe_i + u_iᵀR_u u_i + Δu_iᵀR_Δu Δu_i + e_pᵀPe_p + ρ·1ᵀ(s⁺ + s⁻ + d)``.
+Cost (paper's J): ``Σ e_iᵀQe_i + u_iᵀR_u u_i + Δu_iᵀR_Δu Δu_i + e_pᵀPe_p + ρ·1ᵀ(s⁺ + s⁻)``.
 
 Pushing constraint (paper eq. (pushingconstraint)) written in the robot frame Σ_r, where it is
 exactly linear: with ``(p_x, p_y)`` the measured object position in Σ_r, the object's twist if
@@ -24,7 +25,8 @@ rigidly attached to the robot is ``(v − ω p_y, ω p_x, ω)``, and it must equ
 ``G_r`` the line-contact grasp matrix in Σ_r and ``H`` the limit surface. ``f_i`` is paired with
 the velocity ``e_{v,ω; i+1}`` that ``u_i`` produces, i.e. the velocity applied during step i+1.
 The equality is kept as an equality with an exact L1 penalty (``s⁺ − s⁻``) so the QP is never
-infeasible. Bounds: ``|a| ≤ a_max``, ``|ε| ≤ ε_max`` (hard); ``|Δu| ≤ Δu_max`` (soft, slack d).
+infeasible. Bounds: ``|a| ≤ a_max``, ``|ε| ≤ ε_max`` and ``|Δu| ≤ Δu_max`` (hard, and always
+feasible: keeping the last input satisfies both).
 """
 
 from __future__ import annotations
@@ -34,11 +36,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
+from pushmpc.control.solvers import make_backend
 from pushmpc.geometry import relative_pose
 from pushmpc.model.contact import rectangle_grasp_matrix
 from pushmpc.model.discretize import discretize
@@ -64,8 +66,9 @@ class MPCSettings:
     R_u: tuple[float, ...] = (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3)
     R_du: tuple[float, ...] = (0.1, 0.1)
     slack_weight: float = 1e4
-    eps: float = 1e-4
+    eps: float = 1e-6
     max_iter: int = 4000
+    solver: str = "piqp"
     a_max: float = 0.3
     eps_max: float = math.radians(100.0)
     da_max: float = 0.15
@@ -79,7 +82,8 @@ class MPCSettings:
         return cls(
             horizon=c.horizon, Ts=c.Ts, pushing_constraint=c.pushing_constraint, Q=c.Q,
             terminal_scale=c.terminal_scale, R_u=c.R_u, R_du=c.R_du,
-            slack_weight=c.slack_weight, eps=c.eps, max_iter=c.max_iter, a_max=r.max_accel,
+            slack_weight=c.slack_weight, eps=c.eps, max_iter=c.max_iter, solver=c.solver,
+            a_max=r.max_accel,
             eps_max=r.max_ang_accel, da_max=r.max_jerk * c.Ts, deps_max=r.max_ang_jerk * c.Ts,
             v_max=r.max_speed, w_max=r.max_turn_rate,
         )
@@ -94,8 +98,6 @@ class StepInfo:
     iterations: int
     push_slack: float
     """Σ |s⁺ − s⁻| over the horizon: violation of the pushing equality [m/s, rad/s]."""
-    rate_slack: float
-    """Σ d over the horizon: violation of the rate limits [m/s², rad/s²]."""
     solve_time: float
     """Wall time of the QP update + solve [s]."""
     step_time: float
@@ -186,14 +188,13 @@ class LTVMPC:
         p, c = self.p, self.c
         s = self.s
         nf, ns = (NF, NS) if c else (0, 0)
-        stage = NU + nf + 2 * ns + NU + NX
+        stage = NU + nf + 2 * ns + NX
         self.stage = stage
         self.iu = np.arange(p)[:, None] * stage + np.arange(NU)
         self.if_ = np.arange(p)[:, None] * stage + NU + np.arange(nf)
         self.isp = np.arange(p)[:, None] * stage + NU + nf + np.arange(ns)
         self.ism = np.arange(p)[:, None] * stage + NU + nf + ns + np.arange(ns)
-        self.id = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + np.arange(NU)
-        self.ie = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + NU + np.arange(NX)
+        self.ie = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + np.arange(NX)
         n = p * stage
         self.n = n
 
@@ -219,24 +220,17 @@ class LTVMPC:
         if c:
             q[self.isp.ravel()] = s.slack_weight
             q[self.ism.ravel()] = s.slack_weight
-        q[self.id.ravel()] = s.slack_weight
         self.q0 = q
 
-        # ---- constraints
+        # ---- equality constraints: dynamics, pushing
         rows = 0
         self.r_dyn = rows + np.arange(p * NX).reshape(p, NX)
         rows += p * NX
         if c:
             self.r_push = rows + np.arange(p * NS).reshape(p, NS)
             rows += p * NS
-        self.r_rlo = rows + np.arange(p * NU).reshape(p, NU)
-        rows += p * NU
-        self.r_rhi = rows + np.arange(p * NU).reshape(p, NU)
-        rows += p * NU
-        self.r_box = rows + np.arange(n)
-        rows += n
-        m = rows
-        B = SparseBlocks(m, n)
+        meq = rows
+        B = SparseBlocks(meq, n)
         I5, I2 = np.eye(NX), np.eye(NU)
         for i in range(p):
             B.add(self.r_dyn[i, 0], self.ie[i, 0], I5)
@@ -253,47 +247,41 @@ class LTVMPC:
             for i in range(p):
                 B.add(self.r_push[i, 0], self.isp[i, 0], -np.eye(NS))
                 B.add(self.r_push[i, 0], self.ism[i, 0], np.eye(NS))
-        for i in range(p):
-            B.add(self.r_rlo[i, 0], self.iu[i, 0], I2)
-            B.add(self.r_rlo[i, 0], self.id[i, 0], I2)
-            B.add(self.r_rhi[i, 0], self.iu[i, 0], I2)
-            B.add(self.r_rhi[i, 0], self.id[i, 0], -I2)
-            if i > 0:
-                B.add(self.r_rlo[i, 0], self.iu[i - 1, 0], -I2)
-                B.add(self.r_rhi[i, 0], self.iu[i - 1, 0], -I2)
-        B.add(self.r_box[0], 0, np.eye(n))
-        self.blocks = B
-        self.A = B.freeze()
+        self.Aeq = B.freeze()
         self.ix_Ad = B.data_index("Ad")
         self.ix_Bd = B.data_index("Bd")
         if c:
             self.ix_Me = B.data_index("Me")
             self.ix_W = B.data_index("W")
-        self.Ax = self.A.data.copy()
+        self.Aeq_data = self.Aeq.data.copy()
+        self.beq = np.zeros(meq)
 
+        # ---- rate limits Δu_min ≤ u_i − u_{i−1} ≤ Δu_max (u_{−1}: the last applied input).
+        # Hard: u_i = u_{i−1} always satisfies them, so they can never make the QP infeasible.
+        self.r_rate = np.arange(p * NU).reshape(p, NU)
+        R = SparseBlocks(p * NU, n)
+        for i in range(p):
+            R.add(self.r_rate[i, 0], self.iu[i, 0], I2)
+            if i > 0:
+                R.add(self.r_rate[i, 0], self.iu[i - 1, 0], -I2)
+        self.G = R.freeze()
         inf = np.inf
-        l = np.zeros(m)
-        u = np.zeros(m)
-        l[self.r_rlo] = -s.da_max, -s.deps_max
-        u[self.r_rlo] = inf
-        l[self.r_rhi] = -inf
-        u[self.r_rhi] = s.da_max, s.deps_max
-        lb = np.full(n, -inf)
-        ub = np.full(n, inf)
-        lb[self.iu] = -s.a_max, -s.eps_max
-        ub[self.iu] = s.a_max, s.eps_max
-        for idx in (self.if_, self.isp, self.ism, self.id):
-            lb[idx.ravel()] = 0.0
-        l[self.r_box] = lb
-        u[self.r_box] = ub
-        self.l, self.u = l, u
+        self.gl = np.empty(p * NU)
+        self.gu = np.empty(p * NU)
+        self.gl[self.r_rate] = -s.da_max, -s.deps_max
+        self.gu[self.r_rate] = s.da_max, s.deps_max
 
-        self.solver = osqp.OSQP()
-        self.solver.setup(
-            self.P, self.q0.copy(), self.A, l, u, eps_abs=s.eps, eps_rel=s.eps,
-            max_iter=s.max_iter, warm_starting=True, polishing=False, verbose=False,
-            adaptive_rho=True, check_termination=10,
-        )
+        # ---- variable bounds
+        xl = np.full(n, -inf)
+        xu = np.full(n, inf)
+        xl[self.iu] = -s.a_max, -s.eps_max
+        xu[self.iu] = s.a_max, s.eps_max
+        for idx in (self.if_, self.isp, self.ism):
+            xl[idx.ravel()] = 0.0
+        self.xl, self.xu = xl, xu
+        self.du_max = np.array([s.da_max, s.deps_max])
+        self.solver = make_backend(s.solver, self.P, self.q0.copy(), self.Aeq, self.beq, self.G,
+                                   self.gl, self.gu, xl, xu, s.eps, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])
         self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
@@ -305,7 +293,6 @@ class LTVMPC:
         self.w_cmd = float(omega)
         self.u_prev = np.zeros(NU)
         self.x_prev: NDArray[np.float64] | None = None
-        self.y_prev: NDArray[np.float64] | None = None
         self.failures = 0
 
     @property
@@ -343,14 +330,12 @@ class LTVMPC:
         cvec = E[1:] - np.einsum("pij,pj->pi", Ad, E[:-1]) - np.einsum("pij,pj->pi", Bd, U_tilde)
 
         # update the QP in place
-        Ax = self.Ax
+        Ax = self.Aeq_data
         Ax[self.ix_Ad] = -Ad[1:].ravel()
         Ax[self.ix_Bd] = -Bd.ravel()
-        l, u = self.l, self.u
-        beq = cvec.copy()
-        beq[0] += Ad[0] @ e0
-        l[self.r_dyn] = beq
-        u[self.r_dyn] = beq
+        beq = self.beq
+        beq[self.r_dyn] = cvec
+        beq[self.r_dyn[0]] += Ad[0] @ e0
         if self.c:
             rel = relative_pose(robot_pose, object_pose)
             px, py = float(rel[0]), float(rel[1])
@@ -363,36 +348,30 @@ class LTVMPC:
             Ax[self.ix_Me] = np.tile(Me.ravel(), p)
             Ax[self.ix_W] = np.tile((-W).ravel(), p)
             vd, wd = Vk[1:, 0], Vk[1:, 1]
-            twist_d = np.stack([vd - py * wd, px * wd, wd], axis=-1)
-            l[self.r_push] = -twist_d
-            u[self.r_push] = -twist_d
+            beq[self.r_push] = -np.stack([vd - py * wd, px * wd, wd], axis=-1)
         q = self.q0.copy()
         q[self.iu[0]] = -2.0 * (self.Rdu @ self.u_prev)
-        lo0 = np.array([-s.da_max, -s.deps_max]) + self.u_prev
-        hi0 = np.array([s.da_max, s.deps_max]) + self.u_prev
-        l[self.r_rlo[0]] = lo0
-        u[self.r_rhi[0]] = hi0
+        self.gl[self.r_rate[0]] = self.u_prev - self.du_max
+        self.gu[self.r_rate[0]] = self.u_prev + self.du_max
 
         t_solve = time.perf_counter()
-        self.solver.update(q=q, l=l, u=u, Ax=Ax)
-        if self.x_prev is not None:
-            self.solver.warm_start(x=self.x_prev[self.shift_idx], y=self.y_prev)
-        res = self.solver.solve(raise_error=False)
+        self.solver.update(q, Ax, beq, self.gl, self.gu)
+        x0 = self.x_prev[self.shift_idx] if self.x_prev is not None else None
+        sol = self.solver.solve(x0)
         solve_time = time.perf_counter() - t_solve
-        status = res.info.status
-        ok = status == "solved" and res.x is not None and np.all(np.isfinite(res.x))
+        status = sol.status
+        ok = sol.ok
 
-        if ok:
-            x = res.x
-            self.x_prev, self.y_prev = x.copy(), res.y.copy()
+        if ok and sol.x is not None:
+            x = sol.x
+            self.x_prev = x
             self.failures = 0
             a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
             push = float(np.abs(x[self.isp] - x[self.ism]).sum()) if self.c else 0.0
-            rate = float(x[self.id].sum())
             forces = tuple(float(f) for f in x[self.if_[0]]) if self.c else (0.0,) * 4
         else:
             self.failures += 1
-            push = rate = float("nan")
+            push = float("nan")
             forces = (float("nan"),) * 4
             if self.x_prev is not None and self.failures <= p:
                 x = self.x_prev[self.shift_idx]
@@ -409,6 +388,6 @@ class LTVMPC:
         self.u_prev = np.array([a, eps])
         self.v_cmd = min(max(self.v_cmd + Ts * a, -s.v_max), s.v_max)
         self.w_cmd = min(max(self.w_cmd + Ts * eps, -s.w_max), s.w_max)
-        iters = int(res.info.iter) if res.info.iter is not None else 0
-        return StepInfo(status, iters, push, rate, solve_time, time.perf_counter() - t_start,
-                        a, eps, forces)  # type: ignore[arg-type]
+        step_time = time.perf_counter() - t_start
+        return StepInfo(status, sol.iterations, push, solve_time, step_time, a, eps,
+                        forces)  # type: ignore[arg-type]

@@ -28,7 +28,7 @@ LOG_COLUMNS = (
     "obj_theta", "ref_x", "ref_y", "ref_theta", "ref_v", "ref_omega", "ref_obj_x", "ref_obj_y",
     "ref_obj_theta", "rel_x", "rel_y", "rel_theta", "gap", "overlap", "e_x", "e_y", "e_theta",
     "e_v", "e_omega", "cmd_v", "cmd_omega", "a", "eps", "f1R", "f1L", "f2R", "f2L", "status",
-    "iterations", "push_slack", "rate_slack", "solve_time", "step_time",
+    "iterations", "push_slack", "solve_time", "step_time",
 )
 
 
@@ -107,7 +107,7 @@ def _log(rows: dict[str, list[Any]], sc: Scenario, ref: PathReference, m: Measur
     vals = (
         t, *m.robot_pose, *m.robot_velocity, *m.object_pose, *xi_d, *od, *rel, gap, overlap, *e,
         *cmd, info.a, info.eps, *info.forces, info.status, info.iterations, info.push_slack,
-        info.rate_slack, info.solve_time, info.step_time,
+        info.solve_time, info.step_time,
     )
     for k, v in zip(LOG_COLUMNS, vals, strict=True):
         rows[k].append(v)

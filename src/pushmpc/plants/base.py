@@ -53,14 +53,16 @@ class Plant(Protocol):
         ...
 
 
-def make_plant(kind: str) -> Plant:
-    """Construct a plant by name: ``"quasistatic"`` or ``"mujoco"``."""
+def make_plant(kind: str, *, video: bool = False) -> Plant:
+    """Construct a plant by name: ``"quasistatic"`` or ``"mujoco"`` (``video``: MuJoCo only)."""
     if kind == "quasistatic":
+        if video:
+            raise ValueError("video recording needs the MuJoCo plant")
         from pushmpc.plants.quasistatic import QuasiStaticPlant
 
         return QuasiStaticPlant()
     if kind == "mujoco":
         from pushmpc.plants.mujoco_plant import MujocoPlant
 
-        return MujocoPlant()
+        return MujocoPlant(render=True) if video else MujocoPlant()
     raise ValueError(f"unknown plant {kind!r}; choose quasistatic or mujoco")

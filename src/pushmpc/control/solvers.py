@@ -1,0 +1,134 @@
+"""QP backends for the MPC: the same QP, handed to OSQP (ADMM) or PIQP (interior point).
+
+The QP is given in split form ``min ½ xᵀPx + qᵀx`` s.t. ``A_eq x = b_eq``, ``g_l ≤ G x ≤ g_u``,
+``x_l ≤ x ≤ x_u`` with fixed sparsity; per step only ``q``, the values of ``A_eq`` (in its CSC data
+order), ``b_eq`` and the bounds of ``G`` change. ``benchmarks/bench_controller.py`` compares the
+backends; PIQP is the default because it was both the fastest and the only one that met the
+tolerances on every step of the pushing QP (see the README's performance table).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+__all__ = ["BACKENDS", "OSQPBackend", "PIQPBackend", "QPSolution", "make_backend"]
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """Result of one solve: ``ok`` only when the solver reports an accurate optimum."""
+
+    ok: bool
+    status: str
+    x: NDArray[np.float64] | None
+    iterations: int
+
+
+def _tag(M: sp.csc_matrix, offset: int) -> sp.csc_matrix:
+    T = M.copy()
+    T.data = np.arange(offset + 1, offset + 1 + M.nnz, dtype=float)
+    return T
+
+
+class OSQPBackend:
+    """OSQP ≥ 1.0 (ADMM). Equalities become rows with ``l = u``, bounds identity rows."""
+
+    name = "osqp"
+
+    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
+                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
+                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
+                 eps: float, max_iter: int) -> None:
+        import osqp
+
+        n = P.shape[0]
+        self.meq, self.mg = Aeq.shape[0], G.shape[0]
+        eye = sp.identity(n, format="csc")
+        ne, ng = Aeq.nnz, G.nnz
+        # Stack tagged copies (tags 1..nnz) to learn where every block entry lands.
+        stacked = sp.vstack([_tag(Aeq, 0), _tag(G, ne), _tag(eye, ne + ng)], format="csc")
+        stacked.sort_indices()
+        tags = stacked.data.astype(np.int64) - 1
+        values = np.concatenate([Aeq.data, G.data, eye.data])
+        self.eq_pos = np.empty(ne, dtype=np.int64)
+        where = np.nonzero(tags < ne)[0]
+        self.eq_pos[tags[where]] = where
+        stacked.data = values[tags]
+        self.Ax = stacked.data.copy()
+        self.l = np.concatenate([beq, gl, xl])
+        self.u = np.concatenate([beq, gu, xu])
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, q, stacked, self.l, self.u, eps_abs=eps, eps_rel=eps,
+                          max_iter=max_iter, warm_starting=True, polishing=False, verbose=False,
+                          adaptive_rho=True)
+
+    def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
+               beq: NDArray[np.float64], gl: NDArray[np.float64],
+               gu: NDArray[np.float64]) -> None:
+        self.Ax[self.eq_pos] = Aeq_data
+        me, mg = self.meq, self.mg
+        self.l[:me] = beq
+        self.u[:me] = beq
+        self.l[me:me + mg] = gl
+        self.u[me:me + mg] = gu
+        self.solver.update(q=q, l=self.l, u=self.u, Ax=self.Ax)
+
+    def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
+        if x0 is not None:
+            self.solver.warm_start(x=x0)
+        res = self.solver.solve(raise_error=False)
+        status = str(res.info.status)
+        ok = status == "solved" and res.x is not None and bool(np.all(np.isfinite(res.x)))
+        return QPSolution(ok, status, res.x.copy() if ok else None, int(res.info.iter or 0))
+
+
+class PIQPBackend:
+    """PIQP (proximal interior point, sparse KKT). Takes the split form natively."""
+
+    name = "piqp"
+
+    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
+                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
+                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
+                 eps: float, max_iter: int) -> None:
+        import piqp
+
+        self.Aeq = Aeq.copy()
+        self.Aeq.sort_indices()
+        s = piqp.SparseSolver()
+        s.settings.verbose = False
+        s.settings.eps_abs = eps
+        s.settings.eps_rel = eps
+        s.settings.max_iter = max_iter
+        s.setup(P, q, self.Aeq, beq, G, gl, gu, xl, xu)
+        self.solver = s
+        self._piqp = piqp
+
+    def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
+               beq: NDArray[np.float64], gl: NDArray[np.float64],
+               gu: NDArray[np.float64]) -> None:
+        self.Aeq.data[:] = Aeq_data
+        self.solver.update(c=q, A=self.Aeq, b=beq, h_l=gl, h_u=gu)
+
+    def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
+        st = self.solver.solve()
+        r = self.solver.result
+        ok = st == self._piqp.PIQP_SOLVED and bool(np.all(np.isfinite(r.x)))
+        name = str(st).split(".")[-1].removeprefix("PIQP_").lower()
+        return QPSolution(ok, name, np.array(r.x) if ok else None, int(r.info.iter))
+
+
+BACKENDS = {"osqp": OSQPBackend, "piqp": PIQPBackend}
+
+
+def make_backend(name: str, *args: object, **kwargs: object) -> OSQPBackend | PIQPBackend:
+    """Instantiate a backend by name (``"piqp"`` or ``"osqp"``)."""
+    try:
+        cls = BACKENDS[name]
+    except KeyError:
+        raise ValueError(f"unknown QP solver {name!r}; choose one of {sorted(BACKENDS)}") from None
+    return cls(*args, **kwargs)  # type: ignore[arg-type]

@@ -1,0 +1,241 @@
+"""``pushmpc reproduce``: the paper's experiments, figures and a report with its claims beside ours.
+
+1. Line tracking ("Tracking along a straight line"): e(0) = (0, φ, 0, 0, 0) for
+   φ ∈ {0.1, 0.2, 0.4, 0.5} m, each with and without the pushing constraint.
+2. Complete manipulation ("Complete manipulation task"): (0, 0, 0) → (1.65, 0.15, π) in three
+   pushes with repositioning manoeuvres (see :mod:`pushmpc.experiments.manipulation`).
+
+Everything is written into one folder: ``report.md``, ``results.json``, the figures and the
+per-run logs. No parameter is tuned per run: every run uses the scenario below, printed in full
+in the report.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Any
+
+from pushmpc.experiments.io import write_log_csv
+from pushmpc.experiments.runner import RunResult, run_closed_loop
+from pushmpc.plants.base import make_plant
+from pushmpc.scenario import Scenario, scenario_from_dict
+
+__all__ = ["PAPER_PHIS", "line_scenario", "line_tracking", "reproduce"]
+
+PAPER_PHIS = (0.1, 0.2, 0.4, 0.5)
+QUICK_PHIS = (0.2, 0.5)
+
+
+def line_scenario(phi: float, plant: str, quick: bool = False) -> Scenario:
+    """The straight-line study's scenario for lateral offset ``phi`` [m]."""
+    length, duration = (3.0, 26.0) if quick else (5.0, 40.0)
+    return scenario_from_dict({
+        "name": f"line-phi-{phi:g}",
+        "plant": plant,
+        "duration": duration,
+        "object": {"size": [0.3, 0.3], "height": 0.2, "mass": 2.0, "mu_ground": 0.5,
+                   "mu_pusher": 0.3},
+        "task": {"speed": 0.15, "ramp_time": 3.0, "initial_error": [0.0, phi, 0.0, 0.0, 0.0],
+                 "segments": [{"kind": "line", "length": length}]},
+    })
+
+
+class _Bar:
+    """A plain progress bar on stderr (one line, redrawn)."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def advance(self, label: str) -> None:
+        self.done += 1
+        el = time.perf_counter() - self.t0
+        w = 30
+        k = int(w * self.done / self.total)
+        end = "\n" if (self.done == self.total or not self.tty) else ""
+        sys.stderr.write(f"\rreproduce [{'#' * k}{'.' * (w - k)}] {self.done}/{self.total} "
+                         f"{el:6.1f}s  {label:<40}{end}")
+        sys.stderr.flush()
+
+
+def _row(res: RunResult, phi: float, constraint: bool) -> dict[str, Any]:
+    s = res.summary
+    return {
+        "phi": phi, "constraint": constraint,
+        "final_position_error_m": s["final_position_error_m"],
+        "final_mean_position_error_m": s["final_mean_position_error_m"],
+        "mean_position_error_m": s["mean_position_error_m"],
+        "final_orientation_error_deg": s["final_orientation_error_deg"],
+        "max_lateral_slip_m": s["max_lateral_slip_m"],
+        "contact_lost_s": s["contact_lost_s"], "qp_failures": s["qp_failures"],
+        "step_time_ms": s["step_time_ms"],
+    }
+
+
+def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
+                  ) -> tuple[list[dict[str, Any]], dict[tuple[float, bool], RunResult]]:
+    """Run the line-tracking study; write logs and figures into ``out``."""
+    from pushmpc.viz import plot_lateral, plot_paths
+
+    phis = QUICK_PHIS if quick else PAPER_PHIS
+    rows, runs = [], {}
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    for phi in phis:
+        for constraint in (True, False):
+            sc = line_scenario(phi, plant, quick)
+            res = run_closed_loop(sc, make_plant(plant), pushing_constraint=constraint)
+            runs[(phi, constraint)] = res
+            rows.append(_row(res, phi, constraint))
+            tag = f"line_phi{phi:g}_{'with' if constraint else 'without'}"
+            write_log_csv(res.log, logs / f"{tag}.csv")
+            if bar:
+                bar.advance(tag)
+    rep = 0.2 if 0.2 in phis else phis[0]
+    size = runs[(rep, True)].scenario.object.size
+    plot_paths(runs[(rep, True)].log, out / "line_paths_with_constraint.png", size=size,
+               title=f"Line tracking, φ = {rep} m, with the pushing constraint")
+    plot_paths(runs[(rep, False)].log, out / "line_paths_without_constraint.png", size=size,
+               title=f"Line tracking, φ = {rep} m, without the pushing constraint")
+    plot_lateral([("with constraint", runs[(rep, True)].log),
+                  ("without constraint", runs[(rep, False)].log)],
+                 out / "line_lateral_y.png", title=f"Object y in Σ_r, φ = {rep} m")
+    plot_lateral([(f"φ = {p} m, {'with' if c else 'without'}", runs[(p, c)].log)
+                  for p in phis for c in (True, False)], out / "line_lateral_y_all.png",
+                 title="Object y in Σ_r, all runs")
+    return rows, runs
+
+
+def _fmt(x: float, nd: int = 4) -> str:
+    return f"{x:.{nd}f}"
+
+
+def _report(out: Path, rows: list[dict[str, Any]], manip: dict[str, Any] | None,
+            params: dict[str, Any], plant: str, quick: bool, wall: float) -> str:
+    with_ = [r for r in rows if r["constraint"]]
+    without = [r for r in rows if not r["constraint"]]
+    avg = lambda rs, k: sum(r[k] for r in rs) / len(rs)  # noqa: E731
+    fw, fo = avg(with_, "final_position_error_m"), avg(without, "final_position_error_m")
+    sw, so = avg(with_, "max_lateral_slip_m"), avg(without, "max_lateral_slip_m")
+    worst_with = max(r["final_position_error_m"] for r in with_)
+    ok = lambda b: "reproduced" if b else "**not reproduced**"  # noqa: E731
+    L = []
+    L.append("# pushmpc — reproduction of Bertoncelli, Ruggiero & Sabattini (LTV-MPC pushing)\n")
+    L.append(f"Plant: **{plant}**{' (quick mode: shorter paths, fewer offsets)' if quick else ''}."
+             f" Total wall time {wall:.1f} s.\n")
+    L.append("## The paper's claims beside ours\n")
+    L.append("| claim (paper) | paper | ours | verdict |")
+    L.append("|---|---|---|---|")
+    L.append(f"| line tracking with the constraint: final average object position error | "
+             f"< 0.01 m | {_fmt(fw)} m (worst φ: {_fmt(worst_with)} m) | {ok(fw < 0.01)} |")
+    L.append(f"| line tracking without the constraint: final average error | > 0.05 m | "
+             f"{_fmt(fo)} m | {ok(fo > 0.05)} |")
+    if manip is not None:
+        L.append(f"| complete task: final position error | 0.04 m | "
+                 f"{_fmt(manip['final_position_error_m'])} m | "
+                 f"{ok(manip['final_position_error_m'] <= 0.04)} |")
+        L.append(f"| complete task: final orientation error | 1.8° | "
+                 f"{manip['final_orientation_error_deg']:.2f}° | "
+                 f"{ok(manip['final_orientation_error_deg'] <= 1.8)} |")
+    L.append("")
+    L.append("## Our targets\n")
+    L.append("| target | ours | met |")
+    L.append("|---|---|---|")
+    L.append(f"| with the constraint, final error ≤ 0.01 m for every φ | worst "
+             f"{_fmt(worst_with)} m | {'yes' if worst_with <= 0.01 else '**no**'} |")
+    if manip is not None:
+        L.append(f"| complete task ≤ 0.02 m | {_fmt(manip['final_position_error_m'])} m | "
+                 f"{'yes' if manip['final_position_error_m'] <= 0.02 else '**no**'} |")
+        L.append(f"| complete task ≤ 1.0° | {manip['final_orientation_error_deg']:.2f}° | "
+                 f"{'yes' if manip['final_orientation_error_deg'] <= 1.0 else '**no**'} |")
+    ratio_f = fo / fw if fw > 0 else float("inf")
+    ratio_s = so / sw if sw > 0 else float("inf")
+    L.append(f"\nWithout/with ratio (mean over φ): final error **{ratio_f:.1f}×**, "
+             f"max lateral slip **{ratio_s:.1f}×**.\n")
+    L.append("## Line tracking\n")
+    L.append("![paths with constraint](line_paths_with_constraint.png)\n")
+    L.append("![lateral y](line_lateral_y.png)\n")
+    L.append("![paths without constraint](line_paths_without_constraint.png)\n")
+    L.append("![lateral y, all](line_lateral_y_all.png)\n")
+    L.append("| φ [m] | constraint | final error [m] | final avg error [m] | max lateral slip [m]"
+             " | contact lost [s] | QP failures | step median [ms] | step p99 [ms] |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        L.append(f"| {r['phi']} | {'with' if r['constraint'] else 'without'} | "
+                 f"{_fmt(r['final_position_error_m'])} | "
+                 f"{_fmt(r['final_mean_position_error_m'])} | {_fmt(r['max_lateral_slip_m'])} | "
+                 f"{r['contact_lost_s']:.1f} | {r['qp_failures']} | "
+                 f"{r['step_time_ms']['median']:.2f} | {r['step_time_ms']['p99']:.2f} |")
+    L.append("")
+    if manip is not None:
+        L.append("## Complete manipulation\n")
+        L.append("![complete manipulation](manipulation.png)\n")
+        if manip.get("video"):
+            L.append(f"Animation: [{manip['video']}]({manip['video']})\n")
+        L.append(f"Pushes: {manip['pushes']}, duration {manip['duration_s']:.1f} s, final "
+                 f"position error {_fmt(manip['final_position_error_m'])} m, orientation "
+                 f"{manip['final_orientation_error_deg']:.2f}°.\n")
+        for note in manip.get("notes", []):
+            L.append(f"- {note}")
+        L.append("")
+    L.append("## Diagnosis of what is not reproduced\n")
+    notes = []
+    if not fw < 0.01:
+        notes.append("With the constraint the final error is above the paper's 0.01 m; see the "
+                     "per-run table for which offsets miss it.")
+    if not fo > 0.05:
+        notes.append(
+            f"Without the constraint our final error ({_fmt(fo)} m) is not above 0.05 m. The "
+            "unconstrained controller turns the robot hard, the package slides along the "
+            f"bumper (max lateral slip {_fmt(so)} m vs {_fmt(sw)} m with the constraint) and "
+            "ends off the reference by about that slip; the size of the error depends on the "
+            "friction and path length, which the paper does not state.")
+    if manip is not None and manip["final_position_error_m"] > 0.04:
+        notes.append("The complete task misses the paper's 0.04 m; see the manipulation notes.")
+    L.extend(f"- {n}" for n in notes or ["Every claim above is reproduced."])
+    L.append("\n## Parameters (identical for every run)\n")
+    L.append("```json\n" + json.dumps(params, indent=2) + "\n```\n")
+    return "\n".join(L) + "\n"
+
+
+def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
+              final_dir: Path | None = None) -> dict[str, Any]:
+    """Run everything, write ``report.md`` and ``results.json`` into ``out``; print a summary."""
+    t0 = time.perf_counter()
+    n_line = 2 * len(QUICK_PHIS if quick else PAPER_PHIS)
+    manip_fn = _manipulation_runner()
+    bar = _Bar(n_line + (1 if manip_fn else 0))
+    rows, runs = line_tracking(out, plant, quick, bar)
+    manip = manip_fn(out, plant, quick, bar) if manip_fn else None
+    wall = time.perf_counter() - t0
+    sc = runs[next(iter(runs))].scenario
+    params = {"line_tracking": _scenario_dict(replace(sc, name="line-phi-<phi>"))}
+    if manip is not None and "parameters" in manip:
+        params["complete_manipulation"] = manip.pop("parameters")
+    results = {"plant": plant, "quick": quick, "wall_time_s": wall, "line_tracking": rows,
+               "complete_manipulation": manip}
+    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "report.md").write_text(_report(out, rows, manip, params, plant, quick, wall))
+    where = final_dir if final_dir is not None else out
+    print(f"reproduce: {len(rows)} line runs" + (", complete manipulation" if manip else "")
+          + f" on {plant} in {wall:.1f} s -> {where}/report.md")
+    return results
+
+
+def _scenario_dict(sc: Scenario) -> dict[str, Any]:
+    d = asdict(sc)
+    d["task"]["segments"] = [asdict(s) for s in sc.task.segments]
+    return d
+
+
+def _manipulation_runner():  # type: ignore[no-untyped-def]
+    """The complete-manipulation experiment, when available."""
+    try:
+        from pushmpc.experiments.manipulation import reproduce_manipulation
+    except ImportError:
+        return None
+    return reproduce_manipulation
