@@ -1,0 +1,94 @@
+"""The command line: outputs, exit codes, one-line errors, no partial output folders."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pushmpc.cli import main
+
+SCEN = """
+name = "cli-test"
+plant = "quasistatic"
+duration = 6.0
+[task]
+speed = 0.15
+initial_error = [0.0, 0.1, 0.0, 0.0, 0.0]
+[[task.segments]]
+kind = "line"
+length = 0.8
+"""
+
+
+@pytest.fixture()
+def scenario(tmp_path: Path) -> Path:
+    p = tmp_path / "s.toml"
+    p.write_text(SCEN)
+    return p
+
+
+def test_run_writes_summary_log_and_figure(tmp_path, scenario, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("final_position_error_m", "final_orientation_error_deg", "mean_position_error_m",
+                "max_lateral_slip_m", "contact_lost_s", "qp_failures"):
+        assert isinstance(s[key], int | float)
+    assert set(s["step_time_ms"]) == {"median", "p99"}
+    assert s["pushing_constraint"] is True
+    lines = (out / "log.csv").read_text().splitlines()
+    assert lines[0].startswith("t,robot_x,robot_y")
+    assert len(lines) == 1 + 61
+    png = (out / "paths.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "final position error" in capsys.readouterr().out
+
+
+def test_no_constraint_flag(tmp_path, scenario):
+    out = tmp_path / "o"
+    assert main(["run", str(scenario), "--out", str(out), "--no-constraint"]) == 0
+    assert json.loads((out / "summary.json").read_text())["pushing_constraint"] is False
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ('duration = -1.0\n[[task.segments]]\nkind="line"\nlength=1.0\n', "duration"),
+        ('[object]\nmas = 2.0\n[[task.segments]]\nkind="line"\nlength=1.0\n', "object.mas"),
+        ('[[task.segments]]\nkind="spiral"\n', "task.segments[0].kind"),
+        ("duration = ", "invalid TOML"),
+    ],
+)
+def test_bad_scenario_exit_2_one_line_no_folder(tmp_path, capsys, text, needle):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    out = tmp_path / "never"
+    assert main(["run", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err and "Traceback" not in err
+    assert not out.exists()
+    assert [q.name for q in tmp_path.iterdir()] == ["bad.toml"]
+
+
+def test_missing_file_and_bad_arguments(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.toml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    assert main(["run"]) == 2
+    assert main(["bench", "--horizons", "5,x"]) == 2
+    assert "--horizons" in capsys.readouterr().err
+    assert main(["frobnicate"]) == 2
+
+
+def test_bench_json(capsys):
+    assert main(["bench", "--horizons", "5,10", "--steps", "20", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["horizon"] for r in rows] == [5, 10]
+    assert all(r["median_ms"] > 0 and r["p99_ms"] >= r["median_ms"] for r in rows)
+
+
+def test_console_script_entry_point(tmp_path, scenario):
+    r = subprocess.run([sys.executable, "-m", "pushmpc.cli", "run", str(tmp_path / "x.toml")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
