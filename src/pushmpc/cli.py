@@ -151,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("bench", help="controller step time per horizon")
     b.add_argument("--horizons", default="5,10,20,40,80")
-    b.add_argument("--solver", choices=("piqp", "osqp"), default="piqp")
+    b.add_argument("--solver", choices=("piqp", "osqp", "clarabel"), default="piqp")
     b.add_argument("--steps", type=int, default=200, help="timed steps per horizon")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)

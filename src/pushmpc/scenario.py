@@ -118,7 +118,7 @@ class ControllerSpec:
     horizon: int = _f(20, "prediction horizon p [steps]", lo=1, hi=500)
     Ts: float = _f(0.1, "control period [s]", lo=0.001, hi=2.0)
     pushing_constraint: bool = _f(True, "enforce the pushing (friction-cone) constraint")
-    solver: str = _f("piqp", "QP solver backend", choices=("piqp", "osqp"))
+    solver: str = _f("piqp", "QP solver backend", choices=("piqp", "osqp", "clarabel"))
     Q: tuple[float, float, float, float, float] = _f((15.0, 20.0, 5.0, 1.0, 1.0),
                                                      "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
     terminal_scale: float = _f(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)

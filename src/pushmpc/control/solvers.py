@@ -122,11 +122,69 @@ class PIQPBackend:
         return QPSolution(ok, name, np.array(r.x) if ok else None, int(r.info.iter))
 
 
-BACKENDS = {"osqp": OSQPBackend, "piqp": PIQPBackend}
+class ClarabelBackend:
+    """Clarabel (interior point, conic form ``A x + s = b``, s in zero/non-negative cones)."""
+
+    name = "clarabel"
+
+    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
+                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
+                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
+                 eps: float, max_iter: int) -> None:
+        import clarabel
+
+        n = P.shape[0]
+        self.meq, self.mg = Aeq.shape[0], G.shape[0]
+        lo = np.nonzero(np.isfinite(xl))[0]
+        hi = np.nonzero(np.isfinite(xu))[0]
+        eye = sp.identity(n, format="csr")
+        ne = Aeq.nnz
+        blocks = [_tag(Aeq, 0), G, -G, -eye[lo], eye[hi]]
+        stacked = sp.vstack(blocks, format="csc")
+        stacked.sort_indices()
+        tags = stacked.data.copy()
+        # rows of A_eq come first; their tags are 1..ne (the rest keep their real values)
+        row_idx = stacked.indices
+        isq = row_idx < self.meq
+        self.eq_pos = np.empty(ne, dtype=np.int64)
+        where = np.nonzero(isq)[0]
+        self.eq_pos[tags[where].astype(np.int64) - 1] = where
+        stacked.data[where] = Aeq.data[tags[where].astype(np.int64) - 1]
+        self.A = stacked
+        self.xl_f, self.xu_f = xl[lo], xu[hi]
+        self.b = np.concatenate([beq, gu, -gl, -self.xl_f, self.xu_f])
+        st = clarabel.DefaultSettings()
+        st.verbose = False
+        st.presolve_enable = False
+        st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = eps
+        st.max_iter = max_iter
+        cones = [clarabel.ZeroConeT(self.meq),
+                 clarabel.NonnegativeConeT(2 * self.mg + len(lo) + len(hi))]
+        self.solver = clarabel.DefaultSolver(P, q, self.A, self.b, cones, st)
+        self._cl = clarabel
+
+    def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
+               beq: NDArray[np.float64], gl: NDArray[np.float64],
+               gu: NDArray[np.float64]) -> None:
+        self.A.data[self.eq_pos] = Aeq_data
+        me, mg = self.meq, self.mg
+        self.b[:me] = beq
+        self.b[me:me + mg] = gu
+        self.b[me + mg:me + 2 * mg] = -gl
+        self.solver.update(q=q, b=self.b, A=self.A)
+
+    def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
+        r = self.solver.solve()
+        status = str(r.status)
+        ok = status == "Solved" and bool(np.all(np.isfinite(r.x)))
+        return QPSolution(ok, status.lower(), np.array(r.x) if ok else None, int(r.iterations))
+
+
+BACKENDS = {"osqp": OSQPBackend, "piqp": PIQPBackend, "clarabel": ClarabelBackend}
 
 
 def make_backend(name: str, *args: object, **kwargs: object) -> OSQPBackend | PIQPBackend:
-    """Instantiate a backend by name (``"piqp"`` or ``"osqp"``)."""
+    """Instantiate a backend by name (``"piqp"``, ``"osqp"`` or ``"clarabel"``)."""
     try:
         cls = BACKENDS[name]
     except KeyError:

@@ -33,8 +33,17 @@ def bench_scenario(horizon: int, solver: str = "piqp", steps: int = 200,
 
 def machine_info() -> dict[str, Any]:
     """What the timings were measured on."""
-    return {"machine": platform.machine(), "processor": platform.processor() or "unknown",
-            "cpus": os.cpu_count(), "python": platform.python_version()}
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"machine": platform.machine(), "processor": cpu, "cpus": os.cpu_count(),
+            "python": platform.python_version()}
 
 
 def bench_horizons(horizons: list[int], solver: str = "piqp", steps: int = 200,
