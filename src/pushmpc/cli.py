@@ -85,7 +85,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             res = run_closed_loop(sc, plant, progress=_progress(f"{sc.name} ({sc.plant})"))
             extra = {}
             if args.video:
-                extra["video"] = plant.save_video(tmp / "run")  # type: ignore[attr-defined]
+                from pushmpc.plants.render import write_video
+
+                frames = plant.frames  # type: ignore[attr-defined]
+                path = write_video(frames, tmp / "run.mp4", fps=1.0 / sc.controller.Ts)
+                extra["video"] = path.name
         finally:
             plant.close()
         wall = time.perf_counter() - t0
