@@ -39,3 +39,18 @@ def test_run_is_deterministic():
     b = run_closed_loop(sc).log
     for key in ("robot_x", "robot_y", "obj_x", "obj_y", "obj_theta", "cmd_v", "cmd_omega"):
         assert (a[key] == b[key]).all(), key
+
+
+def test_object_feedback_corrects_an_offset_package():
+    """A package 4 cm off-centre on the bumper: tracking the robot (the paper) keeps the offset as
+    object error; our object feedback steers the package itself onto its reference."""
+    from dataclasses import replace
+
+    sc = line_scenario(0.0, "quasistatic", quick=True)
+    sc = replace(sc, task=replace(sc.task, object_offset=0.04))
+    paper = run_closed_loop(sc).summary
+    fb = run_closed_loop(
+        replace(sc, controller=replace(sc.controller, object_feedback=True))).summary
+    assert abs(paper["final_position_error_m"] - 0.04) < 0.005
+    assert fb["final_position_error_m"] < 0.005
+    assert fb["qp_failures"] == 0

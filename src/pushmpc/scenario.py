@@ -107,6 +107,8 @@ class TaskSpec:
         (0.0, 0.0, 0.0, 0.0, 0.0),
         "robot's initial error e(0) = (e_x, e_y, e_θ, e_v, e_ω) w.r.t. its reference", lo=-10.0,
         hi=10.0, n=5)
+    object_offset: float = _f(0.0, "lateral offset of the package centre on the bumper at t = 0, "
+                              "in Σ_r (positive = left) [m]", lo=-2.0, hi=2.0)
     segments: tuple[Segment, ...] = _f(
         MISSING, "path segments ([[task.segments]] tables)", factory=lambda: ())
 
@@ -130,6 +132,8 @@ class ControllerSpec:
     slack_weight: float = _f(1e4, "L1 penalty on the pushing slacks", lo=0.0,
                              lo_open=True, hi=1e12)
     eps: float = _f(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
+    object_feedback: bool = _f(False, "steer the measured object (not the robot) onto the "
+                               "reference (our extension; the paper tracks the robot)")
     max_iter: int = _f(4000, "QP solver iteration limit", lo=10, hi=10**6)
 
 

@@ -69,6 +69,7 @@ class MPCSettings:
     eps: float = 1e-6
     max_iter: int = 4000
     solver: str = "piqp"
+    object_feedback: bool = False
     a_max: float = 0.3
     eps_max: float = math.radians(100.0)
     da_max: float = 0.15
@@ -83,6 +84,7 @@ class MPCSettings:
             horizon=c.horizon, Ts=c.Ts, pushing_constraint=c.pushing_constraint, Q=c.Q,
             terminal_scale=c.terminal_scale, R_u=c.R_u, R_du=c.R_du,
             slack_weight=c.slack_weight, eps=c.eps, max_iter=c.max_iter, solver=c.solver,
+            object_feedback=c.object_feedback,
             a_max=r.max_accel,
             eps_max=r.max_ang_accel, da_max=r.max_jerk * c.Ts, deps_max=r.max_ang_jerk * c.Ts,
             v_max=r.max_speed, w_max=r.max_turn_rate,
@@ -301,10 +303,22 @@ class LTVMPC:
         return self.v_cmd, self.w_cmd
 
     # ------------------------------------------------------------------ step
-    def error(self, t: float, robot_pose: ArrayLike) -> NDArray[np.float64]:
-        """``e[k]`` from the measured pose and the commanded velocity (paper eq. (errordef))."""
+    def error(self, t: float, robot_pose: ArrayLike,
+              object_pose: ArrayLike | None = None) -> NDArray[np.float64]:
+        """``e[k]`` from the measured pose and the commanded velocity (paper eq. (errordef)).
+
+        With ``object_feedback`` (our extension, off by default as in the paper) the robot's pose
+        is replaced by the *virtual* pose that would hold the measured object centred on the
+        bumper at its nominal distance ``d``: the controller then steers the object, not the
+        robot, onto the reference, so slip along the bumper is corrected instead of kept.
+        """
         xi_d, _ = self.reference.robot(t)
         r = np.asarray(robot_pose, dtype=float)
+        if self.s.object_feedback and object_pose is not None:
+            o = np.asarray(object_pose, dtype=float)
+            d = self.reference.d
+            c, sn = math.cos(r[2]), math.sin(r[2])
+            r = np.array([o[0] - d * c, o[1] - d * sn, r[2]])
         xi = np.array([r[0], r[1], r[2], self.v_cmd, self.w_cmd])
         return tracking_error(xi, xi_d)
 
@@ -312,7 +326,7 @@ class LTVMPC:
         """One pass of Algorithm 1 at time ``t``; updates :attr:`command`."""
         t_start = time.perf_counter()
         s, p, Ts = self.s, self.p, self.s.Ts
-        e0 = self.error(t, robot_pose)
+        e0 = self.error(t, robot_pose, object_pose)
         times = t + 0.5 * Ts * np.arange(2 * p + 1)
         _, V = self.reference.robot(times)
         Vk = V[0::2]  # v at t_k + i Ts, i = 0..p

@@ -44,13 +44,16 @@ class RunResult:
 
 def initial_poses(sc: Scenario, ref: PathReference) -> tuple[NDArray[np.float64], ...]:
     """Robot and object poses at t = 0: the robot at ξ_d(0) displaced by the initial error e(0)
-    (expressed in the reference frame), the package centred on the bumper and touching it."""
+    (expressed in the reference frame), the package touching the bumper, its centre
+    ``task.object_offset`` to the left of the bumper's centre (0: centred)."""
     xi_d, _ = ref.robot(0.0)
     e = np.asarray(sc.task.initial_error, dtype=float)
     c, s = math.cos(xi_d[2]), math.sin(xi_d[2])
     robot = np.array([xi_d[0] + c * e[0] - s * e[1], xi_d[1] + s * e[0] + c * e[1], xi_d[2] + e[2]])
     d = ref.d
-    obj = np.array([robot[0] + d * math.cos(robot[2]), robot[1] + d * math.sin(robot[2]), robot[2]])
+    off = sc.task.object_offset
+    c, s = math.cos(robot[2]), math.sin(robot[2])
+    obj = np.array([robot[0] + d * c - off * s, robot[1] + d * s + off * c, robot[2]])
     return robot, obj
 
 
@@ -83,7 +86,7 @@ def run_closed_loop(
         for k in range(n):
             t = k * Ts
             cmd = ctrl.command  # Algorithm 1, line 1: send the previous command
-            e = ctrl.error(t, meas.robot_pose)
+            e = ctrl.error(t, meas.robot_pose, meas.object_pose)
             info = ctrl.step(t, meas.robot_pose, meas.object_pose)
             _log(rows, sc, ref, meas, t, e, cmd, info)
             if progress is not None:
