@@ -30,7 +30,8 @@ PAPER_PHIS = (0.1, 0.2, 0.4, 0.5)
 QUICK_PHIS = (0.2, 0.5)
 
 
-def line_scenario(phi: float, plant: str, quick: bool = False) -> Scenario:
+def line_scenario(phi: float, plant: str, quick: bool = False,
+                  object_feedback: bool = False) -> Scenario:
     """The straight-line study's scenario for lateral offset ``phi`` [m]."""
     length, duration = (3.0, 26.0) if quick else (5.0, 40.0)
     return scenario_from_dict({
@@ -41,6 +42,7 @@ def line_scenario(phi: float, plant: str, quick: bool = False) -> Scenario:
                    "mu_pusher": 0.3},
         "task": {"speed": 0.15, "ramp_time": 3.0, "initial_error": [0.0, phi, 0.0, 0.0, 0.0],
                  "segments": [{"kind": "line", "length": length}]},
+        "controller": {"object_feedback": object_feedback},
     })
 
 
@@ -77,8 +79,13 @@ def _row(res: RunResult, phi: float, constraint: bool) -> dict[str, Any]:
 
 
 def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
-                  ) -> tuple[list[dict[str, Any]], dict[tuple[float, bool], RunResult]]:
-    """Run the line-tracking study; write logs and figures into ``out``."""
+                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]],
+                             dict[tuple[float, bool], RunResult]]:
+    """Run the line-tracking study; write logs and figures into ``out``.
+
+    Returns the paper-method rows (with and without the constraint), the rows of our
+    object-feedback extension (with the constraint) and the paper-method runs.
+    """
     from pushmpc.viz import plot_lateral, plot_paths
 
     phis = QUICK_PHIS if quick else PAPER_PHIS
@@ -95,6 +102,14 @@ def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
             write_log_csv(res.log, logs / f"{tag}.csv")
             if bar:
                 bar.advance(tag)
+    fb_rows = []
+    for phi in phis:
+        sc = line_scenario(phi, plant, quick, object_feedback=True)
+        res = run_closed_loop(sc, make_plant(plant), pushing_constraint=True)
+        fb_rows.append(_row(res, phi, True))
+        write_log_csv(res.log, logs / f"line_phi{phi:g}_with_object_feedback.csv")
+        if bar:
+            bar.advance(f"line_phi{phi:g}_object_feedback")
     rep = 0.2 if 0.2 in phis else phis[0]
     size = runs[(rep, True)].scenario.object.size
     plot_paths(runs[(rep, True)].log, out / "line_paths_with_constraint.png", size=size,
@@ -107,15 +122,16 @@ def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
     plot_lateral([(f"φ = {p} m, {'with' if c else 'without'}", runs[(p, c)].log)
                   for p in phis for c in (True, False)], out / "line_lateral_y_all.png",
                  title="Object y in Σ_r, all runs")
-    return rows, runs
+    return rows, fb_rows, runs
 
 
 def _fmt(x: float, nd: int = 4) -> str:
     return f"{x:.{nd}f}"
 
 
-def _report(out: Path, rows: list[dict[str, Any]], manip: dict[str, Any] | None,
-            params: dict[str, Any], plant: str, quick: bool, wall: float) -> str:
+def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]],
+            manip: dict[str, Any] | None, params: dict[str, Any], plant: str, quick: bool,
+            wall: float) -> str:
     with_ = [r for r in rows if r["constraint"]]
     without = [r for r in rows if not r["constraint"]]
     avg = lambda rs, k: sum(r[k] for r in rs) / len(rs)  # noqa: E731
@@ -171,6 +187,19 @@ def _report(out: Path, rows: list[dict[str, Any]], manip: dict[str, Any] | None,
                  f"{r['contact_lost_s']:.1f} | {r['qp_failures']} | "
                  f"{r['step_time_ms']['median']:.2f} | {r['step_time_ms']['p99']:.2f} |")
     L.append("")
+    L.append("### Beyond the paper: object feedback\n")
+    L.append("The paper's controller tracks the robot's reference, so whatever the package slips "
+             "along the bumper stays as object error. With `controller.object_feedback = true` "
+             "the error is formed from the virtual robot pose that would hold the *measured* "
+             "package centred on the bumper, so the controller steers the package itself onto "
+             "its reference (same constraint, same gains):\n")
+    L.append("| φ [m] | final error [m] | max lateral slip [m] | QP failures | step median [ms] |")
+    L.append("|---|---|---|---|---|")
+    for r in fb_rows:
+        L.append(f"| {r['phi']} | {_fmt(r['final_position_error_m'])} | "
+                 f"{_fmt(r['max_lateral_slip_m'])} | {r['qp_failures']} | "
+                 f"{r['step_time_ms']['median']:.2f} |")
+    L.append("")
     if manip is not None:
         L.append("## Complete manipulation\n")
         L.append("![complete manipulation](manipulation.png)\n")
@@ -206,10 +235,10 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
               final_dir: Path | None = None) -> dict[str, Any]:
     """Run everything, write ``report.md`` and ``results.json`` into ``out``; print a summary."""
     t0 = time.perf_counter()
-    n_line = 2 * len(QUICK_PHIS if quick else PAPER_PHIS)
+    n_line = 3 * len(QUICK_PHIS if quick else PAPER_PHIS)
     manip_fn = _manipulation_runner()
     bar = _Bar(n_line + (1 if manip_fn else 0))
-    rows, runs = line_tracking(out, plant, quick, bar)
+    rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
     manip = manip_fn(out, plant, quick, bar) if manip_fn else None
     wall = time.perf_counter() - t0
     sc = runs[next(iter(runs))].scenario
@@ -217,9 +246,10 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
     if manip is not None and "parameters" in manip:
         params["complete_manipulation"] = manip.pop("parameters")
     results = {"plant": plant, "quick": quick, "wall_time_s": wall, "line_tracking": rows,
-               "complete_manipulation": manip}
+               "line_tracking_object_feedback": fb_rows, "complete_manipulation": manip}
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
-    (out / "report.md").write_text(_report(out, rows, manip, params, plant, quick, wall))
+    (out / "report.md").write_text(_report(out, rows, fb_rows, manip, params, plant, quick,
+                                           wall))
     where = final_dir if final_dir is not None else out
     print(f"reproduce: {len(rows)} line runs" + (", complete manipulation" if manip else "")
           + f" on {plant} in {wall:.1f} s -> {where}/report.md")
