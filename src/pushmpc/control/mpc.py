@@ -15,7 +15,8 @@ Per control step ``k`` (paper, Algorithm 1):
 
 Decision variables per horizon step ``i = 0 … p−1`` (sparse, "simultaneous" form):
 ``u_i = (a, ε)``, ``f_i = (f_1R, f_1L, f_2R, f_2L) ≥ 0`` (paper's z), the predicted error
-``e_{i+1}`` and the slacks ``s⁺_i, s⁻_i ≥ 0`` of the pushing equality.
+``e_{i+1}`` and the slacks ``s⁺_i, s⁻_i ≥ 0`` of the pushing equality (on its forward and turn
+rows; the third row, ``(HG_r f)_y = p_x (HG_r f)_θ``, involves f alone and is kept hard).
 
 Cost (paper's J): ``Σ e_iᵀQe_i + u_iᵀR_u u_i + Δu_iᵀR_Δu Δu_i + e_pᵀPe_p + ρ·1ᵀ(s⁺ + s⁻)``.
 
@@ -52,6 +53,7 @@ from pushmpc.scenario import Scenario
 __all__ = ["LTVMPC", "MPCSettings", "StepInfo"]
 
 NX, NU, NF, NS = 5, 2, 4, 3
+NSL = 2  # slacked pushing rows per stage (forward and turn components)
 
 
 @dataclass(frozen=True)
@@ -110,37 +112,62 @@ class StepInfo:
     """First-step contact forces f_c in units of the sliding force f_max (dimensionless)."""
 
 
-def _f_scalar(x: list[float], vv: list[float], a: float, eps: float) -> list[float]:
-    """Paper eq. (emodel) on plain floats (hot loop of the prediction)."""
-    vd, wd, dvd, dwd = vv
-    speed = x[3] + vd
-    return [math.cos(x[2]) * speed - vd + x[1] * wd, math.sin(x[2]) * speed - x[0] * wd, x[4],
-            a - dvd, eps - dwd]
-
-
 def _rk4_rollout(
     e0: NDArray[np.float64], U: NDArray[np.float64], V: NDArray[np.float64], Ts: float
 ) -> NDArray[np.float64]:
     """Integrate paper eq. (emodel) with RK4, one step per Ts; ``V`` holds v at half-steps.
 
-    Scalar code (``math``) because it runs sequentially on 5-vectors; equivalent to
-    :func:`pushmpc.model.robot.error_dynamics` (tested).
+    Scalar code on plain floats because it runs sequentially on 5-vectors (about 4× faster than
+    NumPy here); it is the same f as :func:`pushmpc.model.robot.error_dynamics` (tested against
+    a fine ``solve_ivp`` integration of it).
     """
     p = U.shape[0]
     out = np.empty((p + 1, NX))
     out[0] = e0
-    x = [float(c) for c in e0]
-    h = Ts
+    x0, x1, x2, x3, x4 = (float(c) for c in e0)
+    h, h2, h6 = Ts, 0.5 * Ts, Ts / 6.0
+    cos, sin = math.cos, math.sin
     Vl = V.tolist()
     Ul = U.tolist()
+    rows = []
     for i in range(p):
         a, eps = Ul[i]
-        k1 = _f_scalar(x, Vl[2 * i], a, eps)
-        k2 = _f_scalar([x[j] + 0.5 * h * k1[j] for j in range(5)], Vl[2 * i + 1], a, eps)
-        k3 = _f_scalar([x[j] + 0.5 * h * k2[j] for j in range(5)], Vl[2 * i + 1], a, eps)
-        k4 = _f_scalar([x[j] + h * k3[j] for j in range(5)], Vl[2 * i + 2], a, eps)
-        x = [x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) for j in range(5)]
-        out[i + 1] = x
+        vd0, wd0, dv0, dw0 = Vl[2 * i]
+        vd1, wd1, dv1, dw1 = Vl[2 * i + 1]
+        vd2, wd2, dv2, dw2 = Vl[2 * i + 2]
+        # k1
+        sp = x3 + vd0
+        k10 = cos(x2) * sp - vd0 + x1 * wd0
+        k11 = sin(x2) * sp - x0 * wd0
+        k12, k13, k14 = x4, a - dv0, eps - dw0
+        # k2
+        y0, y1, y2 = x0 + h2 * k10, x1 + h2 * k11, x2 + h2 * k12
+        y3, y4 = x3 + h2 * k13, x4 + h2 * k14
+        sp = y3 + vd1
+        k20 = cos(y2) * sp - vd1 + y1 * wd1
+        k21 = sin(y2) * sp - y0 * wd1
+        k22, k23, k24 = y4, a - dv1, eps - dw1
+        # k3
+        y0, y1, y2 = x0 + h2 * k20, x1 + h2 * k21, x2 + h2 * k22
+        y3, y4 = x3 + h2 * k23, x4 + h2 * k24
+        sp = y3 + vd1
+        k30 = cos(y2) * sp - vd1 + y1 * wd1
+        k31 = sin(y2) * sp - y0 * wd1
+        k32, k33, k34 = y4, a - dv1, eps - dw1
+        # k4
+        y0, y1, y2 = x0 + h * k30, x1 + h * k31, x2 + h * k32
+        y3, y4 = x3 + h * k33, x4 + h * k34
+        sp = y3 + vd2
+        k40 = cos(y2) * sp - vd2 + y1 * wd2
+        k41 = sin(y2) * sp - y0 * wd2
+        k42, k43, k44 = y4, a - dv2, eps - dw2
+        x0 += h6 * (k10 + 2.0 * (k20 + k30) + k40)
+        x1 += h6 * (k11 + 2.0 * (k21 + k31) + k41)
+        x2 += h6 * (k12 + 2.0 * (k22 + k32) + k42)
+        x3 += h6 * (k13 + 2.0 * (k23 + k33) + k43)
+        x4 += h6 * (k14 + 2.0 * (k24 + k34) + k44)
+        rows.append((x0, x1, x2, x3, x4))
+    out[1:] = rows
     return out
 
 
@@ -171,6 +198,8 @@ class LTVMPC:
         self.Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
         self.p = settings.horizon
         self.c = bool(settings.pushing_constraint)
+        self._cache_n = 0
+        self._cache_xi = self._cache_v = np.empty((0, NX))
         self._build()
         self.reset()
 
@@ -189,7 +218,7 @@ class LTVMPC:
     def _build(self) -> None:
         p, c = self.p, self.c
         s = self.s
-        nf, ns = (NF, NS) if c else (0, 0)
+        nf, ns = (NF, NSL) if c else (0, 0)
         stage = NU + nf + 2 * ns + NX
         self.stage = stage
         self.iu = np.arange(p)[:, None] * stage + np.arange(NU)
@@ -246,9 +275,10 @@ class LTVMPC:
                 B.add(self.r_push[i, 0], self.ie[i, 3], np.ones((NS, 2)), group="Me")
             for i in range(p):
                 B.add(self.r_push[i, 0], self.if_[i, 0], np.ones((NS, NF)), group="W")
+            sel = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])  # slack rows 0 and 2
             for i in range(p):
-                B.add(self.r_push[i, 0], self.isp[i, 0], -np.eye(NS))
-                B.add(self.r_push[i, 0], self.ism[i, 0], np.eye(NS))
+                B.add(self.r_push[i, 0], self.isp[i, 0], -sel)
+                B.add(self.r_push[i, 0], self.ism[i, 0], sel)
         self.Aeq = B.freeze()
         self.ix_Ad = B.data_index("Ad")
         self.ix_Bd = B.data_index("Bd")
@@ -288,6 +318,26 @@ class LTVMPC:
         src = np.concatenate([np.arange(1, p), [p - 1]])
         self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
 
+    # ------------------------------------------------------------------ reference
+    def _reference(self, t: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Reference samples at ``t + j Ts/2`` for j = 0..n−1 (ξ_d and v).
+
+        The reference is a pure function of time; on the half-step grid of a closed loop
+        (t = k Ts) the samples are cached, so each step reads them instead of re-evaluating the
+        path (about 0.1 ms at p = 20). Off-grid times are evaluated directly.
+        """
+        h = 0.5 * self.s.Ts
+        j = t / h
+        j0 = round(j)
+        if j0 < 0 or abs(j - j0) > 1e-9:
+            return self.reference.robot(t + h * np.arange(n))
+        need = j0 + n
+        if need > self._cache_n:
+            size = max(need, 2 * self._cache_n, 512)
+            xi, v = self.reference.robot(h * np.arange(size))
+            self._cache_xi, self._cache_v, self._cache_n = xi, v, size
+        return self._cache_xi[j0:need], self._cache_v[j0:need]
+
     # ------------------------------------------------------------------ state
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
         """Forget the previous plan; the robot's current velocity command is ``(v, ω)``."""
@@ -312,7 +362,7 @@ class LTVMPC:
         bumper at its nominal distance ``d``: the controller then steers the object, not the
         robot, onto the reference, so slip along the bumper is corrected instead of kept.
         """
-        xi_d, _ = self.reference.robot(t)
+        xi_d = self._reference(t, 1)[0][0]
         r = np.asarray(robot_pose, dtype=float)
         if self.s.object_feedback and object_pose is not None:
             o = np.asarray(object_pose, dtype=float)
@@ -327,8 +377,7 @@ class LTVMPC:
         t_start = time.perf_counter()
         s, p, Ts = self.s, self.p, self.s.Ts
         e0 = self.error(t, robot_pose, object_pose)
-        times = t + 0.5 * Ts * np.arange(2 * p + 1)
-        _, V = self.reference.robot(times)
+        _, V = self._reference(t, 2 * p + 1)
         Vk = V[0::2]  # v at t_k + i Ts, i = 0..p
 
         # predict with the shifted previous solution
@@ -358,11 +407,14 @@ class LTVMPC:
             py_g = min(max(py, -lim), lim)
             G = rectangle_grasp_matrix(0.0, self.mu, L, Wd, py_g, self.bumper_width)
             W = self.Hv @ G
-            Me = np.array([[1.0, -py], [0.0, px], [0.0, 1.0]])
+            # rows: forward (v − ω p_y = W₀f), turn (ω = W₂f), and their consequence
+            # W₁f = p_x W₂f, which involves f alone (f = 0 satisfies it: no slack needed).
+            W = np.array([W[0], W[1] - px * W[2], W[2]])
+            Me = np.array([[1.0, -py], [0.0, 0.0], [0.0, 1.0]])
             Ax[self.ix_Me] = np.tile(Me.ravel(), p)
             Ax[self.ix_W] = np.tile((-W).ravel(), p)
             vd, wd = Vk[1:, 0], Vk[1:, 1]
-            beq[self.r_push] = -np.stack([vd - py * wd, px * wd, wd], axis=-1)
+            beq[self.r_push] = -np.stack([vd - py * wd, 0.0 * wd, wd], axis=-1)
         q = self.q0.copy()
         q[self.iu[0]] = -2.0 * (self.Rdu @ self.u_prev)
         self.gl[self.r_rate[0]] = self.u_prev - self.du_max

@@ -104,6 +104,9 @@ class PIQPBackend:
         s.settings.eps_abs = eps
         s.settings.eps_rel = eps
         s.settings.max_iter = max_iter
+        # The data change little from step to step: keep the Ruiz scaling of the first setup
+        # (update 97 → 23 µs at p = 20, benchmarks/bench_controller.py).
+        s.settings.preconditioner_reuse_on_update = True
         s.setup(P, q, self.Aeq, beq, G, gl, gu, xl, xu)
         self.solver = s
         self._piqp = piqp
