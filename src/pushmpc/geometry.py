@@ -49,16 +49,30 @@ def bumper_gap(
     Returns ``(gap, overlap)``: ``gap`` [m] is the smallest x (in Σ_r) of the box's outline
     within the bumper's lateral span, minus the bumper face position (≤ 0 means touching or
     penetrating); ``overlap`` [m] is the lateral length of the box's outline that lies within the
-    bumper span (0 when the box is beside the bumper). Used to detect contact from measurements.
+    bumper span (0 when the box is beside the bumper). Exact (edges clipped to the bumper's
+    band). Used to detect contact from measurements.
     """
     rel = relative_pose(robot_pose, object_pose)
     corners = box_corners(rel, size[0], size[1])
     half = 0.5 * bumper_width
-    # Sample the outline densely enough for a gap accurate to well below a millimetre.
-    t = np.linspace(0.0, 1.0, 33)[:, None]
-    pts = np.concatenate([corners[i] + t * (corners[(i + 1) % 4] - corners[i]) for i in range(4)])
-    inside = np.abs(pts[:, 1]) <= half
-    if not inside.any():
+    # Clip each edge of the outline to the bumper's lateral band |y| <= half; the smallest x of
+    # the clipped outline is attained at a clipped end point (edges are straight).
+    xs, ys = [], []
+    for i in range(4):
+        (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 4]
+        lo, hi = 0.0, 1.0
+        dy = y1 - y0
+        if abs(dy) < 1e-15:
+            if abs(y0) > half:
+                continue
+        else:
+            ta, tb = (-half - y0) / dy, (half - y0) / dy
+            lo, hi = max(lo, min(ta, tb)), min(hi, max(ta, tb))
+            if lo > hi:
+                continue
+        for tt in (lo, hi):
+            xs.append(x0 + tt * (x1 - x0))
+            ys.append(y0 + tt * dy)
+    if not xs:
         return float("inf"), 0.0
-    ys = pts[inside, 1]
-    return float(pts[inside, 0].min() - bumper_offset), float(ys.max() - ys.min())
+    return float(min(xs) - bumper_offset), float(max(ys) - min(ys))

@@ -103,7 +103,7 @@ def run_closed_loop(
 def _log(rows: dict[str, list[Any]], sc: Scenario, ref: PathReference, m: Measurement, t: float,
          e: NDArray[np.float64], cmd: tuple[float, float], info: Any) -> None:
     xi_d, _ = ref.robot(t)
-    od = ref.object(t)
+    od = (xi_d[0] + ref.d * math.cos(xi_d[2]), xi_d[1] + ref.d * math.sin(xi_d[2]), xi_d[2])
     rel = relative_pose(m.robot_pose, m.object_pose)
     gap, overlap = bumper_gap(m.robot_pose, m.object_pose, sc.object.size, sc.robot.bumper_offset,
                               sc.robot.bumper_width)
