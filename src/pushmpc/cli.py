@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -59,6 +60,9 @@ def _prepare_out(out: Path) -> Path:
 
 
 def _commit_out(tmp: Path, out: Path) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; give it the usual permissions
     if out.exists():
         shutil.rmtree(out)
     tmp.rename(out)
