@@ -70,3 +70,83 @@ def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, float],
+                      goal: Sequence[float], *, start: Sequence[float] | None = None,
+                      robot_size: tuple[float, float] = (0.455, 0.381),
+                      title: str = "") -> None:
+    """The complete manipulation task in the plane [m] (paper's Fig. "manip").
+
+    ``log`` is a :func:`pushmpc.experiments.manipulation.run_complete_manipulation` log (it needs
+    the ``phase`` column). Pushes are drawn solid (robot blue, object red, object reference
+    yellow), the repositioning manoeuvres dashed (back grey, around purple, approach green).
+    Outlines: the object at the start (black), at every push start (red) and at the end (red,
+    filled), the goal (green, dashed, with a star and a heading arrow), the robot at every push
+    start (blue).
+    """
+    import itertools
+
+    from matplotlib.lines import Line2D
+
+    phase = np.asarray(log["phase"]).astype(str)
+    kinds = np.char.rstrip(phase, "0123456789")
+    n = len(phase)
+    bounds = [0, *[i for i in range(1, n) if phase[i] != phase[i - 1]], n]
+    styles = {"back": ("tab:gray", ":"), "around": ("tab:purple", "--"),
+              "approach": ("tab:green", "-.")}
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    push_starts: list[int] = []
+    for a, b in itertools.pairwise(bounds):
+        kind = str(kinds[a])
+        sl = slice(a, min(b + 1, n))  # join each phase to the next one's first point
+        if kind == "push":
+            push_starts.append(a)
+            ax.plot(log["ref_obj_x"][a:b], log["ref_obj_y"][a:b], color=REF_C, lw=2.5,
+                    alpha=0.8, zorder=1)
+            ax.plot(log["robot_x"][sl], log["robot_y"][sl], color=ROBOT_C, lw=1.3, zorder=3)
+            ax.plot(log["obj_x"][sl], log["obj_y"][sl], color=OBJECT_C, lw=1.3, zorder=4)
+        else:
+            c, ls = styles.get(kind, ("black", "--"))
+            ax.plot(log["robot_x"][sl], log["robot_y"][sl], color=c, ls=ls, lw=1.1, zorder=3)
+
+    def obj_outline(pose: Sequence[float], **kw: Any) -> None:
+        ax.add_patch(Polygon(box_corners(pose, *size), closed=True, **kw))
+
+    first = (log["obj_x"][0], log["obj_y"][0], log["obj_theta"][0])
+    obj_outline(start if start is not None else first, fill=False, ec="black", lw=1.2, zorder=5)
+    for k, i in enumerate(push_starts):
+        op = (log["obj_x"][i], log["obj_y"][i], log["obj_theta"][i])
+        rp = (log["robot_x"][i], log["robot_y"][i], log["robot_theta"][i])
+        if k > 0:
+            obj_outline(op, fill=False, ec=OBJECT_C, lw=0.8, zorder=5)
+        ax.add_patch(Polygon(box_corners(rp, *robot_size), closed=True, fill=False, ec=ROBOT_C,
+                             lw=0.8, alpha=0.7, zorder=5))
+        ax.annotate(f"push {k + 1}", (op[0], op[1]), textcoords="offset points", xytext=(6, 6),
+                    fontsize=8, color=OBJECT_C)
+    end = (log["obj_x"][-1], log["obj_y"][-1], log["obj_theta"][-1])
+    obj_outline(end, fill=True, fc=OBJECT_C, ec=OBJECT_C, alpha=0.3, lw=1.0, zorder=6)
+    g = [float(v) for v in goal]
+    obj_outline(g, fill=False, ec="tab:green", ls="--", lw=1.4, zorder=7)
+    ax.plot(g[0], g[1], marker="*", ms=12, color="tab:green", zorder=8)
+    arrow = 0.6 * max(size)
+    ax.annotate("", (g[0] + arrow * np.cos(g[2]), g[1] + arrow * np.sin(g[2])), (g[0], g[1]),
+                arrowprops={"arrowstyle": "->", "color": "tab:green", "lw": 1.4}, zorder=8)
+    handles = [
+        Line2D([], [], color=REF_C, lw=2.5, label="object reference (pushes)"),
+        Line2D([], [], color=OBJECT_C, lw=1.3, label="object"),
+        Line2D([], [], color=ROBOT_C, lw=1.3, label="robot, pushing"),
+        *[Line2D([], [], color=c, ls=ls, lw=1.1, label=f"robot, {k}")
+          for k, (c, ls) in styles.items()],
+        Line2D([], [], color="tab:green", marker="*", ls="--", lw=1.4, label="goal"),
+    ]
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3)
+    ax.legend(handles=handles, loc="best", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
@@ -47,10 +48,19 @@ from pushmpc.model.contact import rectangle_grasp_matrix
 from pushmpc.model.discretize import discretize
 from pushmpc.model.limit_surface import LimitSurface
 from pushmpc.model.robot import B_U, error_jacobians, tracking_error
-from pushmpc.reference import PathReference
 from pushmpc.scenario import Scenario
 
-__all__ = ["LTVMPC", "MPCSettings", "StepInfo"]
+__all__ = ["LTVMPC", "MPCSettings", "RobotReference", "StepInfo"]
+
+
+@runtime_checkable
+class RobotReference(Protocol):
+    """What the controller needs of a reference: ``robot(t) -> (ξ_d, v)``, vectorised over t,
+    and ``d``, the axle-to-object-centre distance used by ``object_feedback``."""
+
+    d: float
+
+    def robot(self, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
 NX, NU, NF, NS = 5, 2, 4, 3
 NSL = 2  # slacked pushing rows per stage (forward and turn components)
@@ -182,7 +192,7 @@ class LTVMPC:
     def __init__(
         self,
         settings: MPCSettings,
-        reference: PathReference,
+        reference: RobotReference,
         limit_surface: LimitSurface,
         object_size: tuple[float, float],
         mu_pusher: float,
@@ -190,7 +200,7 @@ class LTVMPC:
         v_nom: float,
     ) -> None:
         self.s = settings
-        self.reference = reference
+        self._ref = reference
         self.ls = limit_surface
         self.object_size = (float(object_size[0]), float(object_size[1]))
         self.mu = float(mu_pusher)
@@ -204,13 +214,9 @@ class LTVMPC:
         self.reset()
 
     @classmethod
-    def from_scenario(cls, sc: Scenario, reference: PathReference) -> LTVMPC:
+    def from_scenario(cls, sc: Scenario, reference: RobotReference) -> LTVMPC:
         o = sc.object
-        if o.pressure == "corners":
-            f = o.mu_ground * o.mass * 9.81
-            ls = LimitSurface(f, f * 0.5 * math.hypot(*o.size))
-        else:
-            ls = LimitSurface.rectangle(o.size[0], o.size[1], o.mass, o.mu_ground)
+        ls = LimitSurface.for_support(o.size[0], o.size[1], o.mass, o.mu_ground, o.pressure)
         return cls(MPCSettings.from_scenario(sc), reference, ls, o.size, o.mu_pusher,
                    sc.robot.bumper_width, sc.task.speed)
 
@@ -319,6 +325,16 @@ class LTVMPC:
         self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
 
     # ------------------------------------------------------------------ reference
+    @property
+    def reference(self) -> RobotReference:
+        """The reference being tracked; assigning a new one clears the sample cache."""
+        return self._ref
+
+    @reference.setter
+    def reference(self, ref: RobotReference) -> None:
+        self._ref = ref
+        self._cache_n = 0
+
     def _reference(self, t: float, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Reference samples at ``t + j Ts/2`` for j = 0..n−1 (ξ_d and v).
 

@@ -92,6 +92,24 @@ class LimitSurface:
         return cls(f, f * rectangle_polar_moment(length, width) / (length * width))
 
     @classmethod
+    def for_support(
+        cls, length: float, width: float, mass: float, mu_ground: float, pressure: str,
+        g: float = GRAVITY,
+    ) -> LimitSurface:
+        """The limit surface of a box for a support pressure model.
+
+        ``"uniform"``: :meth:`rectangle`. ``"corners"``: the weight carried equally by the four
+        corners, ``f_max = μ_g m g`` and ``m_max = μ_g m g · √(L² + W²)/2`` (every support point
+        at the half-diagonal).
+        """
+        if pressure == "uniform":
+            return cls.rectangle(length, width, mass, mu_ground, g)
+        if pressure == "corners":
+            f = mu_ground * mass * g
+            return cls(f, f * 0.5 * float(np.hypot(length, width)))
+        raise ValueError(f"unknown pressure {pressure!r}; choose uniform or corners")
+
+    @classmethod
     def polygon(
         cls, vertices: ArrayLike, mass: float, mu_ground: float, g: float = GRAVITY
     ) -> LimitSurface:

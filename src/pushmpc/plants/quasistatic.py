@@ -429,11 +429,8 @@ class QuasiStaticPlant:
         self._angacc = float(rob.max_ang_accel)
         length, width = float(obj.size[0]), float(obj.size[1])
         self._half = (0.5 * length, 0.5 * width)
-        if obj.pressure == "uniform":
-            ls = LimitSurface.rectangle(length, width, obj.mass, obj.mu_ground)
-        else:  # support concentrated at the four corners
-            f = obj.mu_ground * obj.mass * GRAVITY
-            ls = LimitSurface(f, f * 0.5 * math.hypot(length, width))
+        ls = LimitSurface.for_support(length, width, obj.mass, obj.mu_ground, obj.pressure,
+                                      GRAVITY)
         self.limit_surface = ls
         self._k = (ls.f_max / ls.m_max) ** 2
         self._mu = float(obj.mu_pusher)
