@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -94,7 +95,8 @@ def states_for(horizon: int, steps: int):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", default="5,10,20,40,80")
-    ap.add_argument("--solvers", default="piqp,osqp,clarabel")
+    ap.add_argument("--solvers", default="piqp,clarabel,osqp:1e-4,osqp:1e-3",
+                    help="backend[:eps] list (eps defaults to the scenario's 1e-6)")
     ap.add_argument("--steps", type=int, default=250)
     ap.add_argument("--naive-steps", type=int, default=30)
     args = ap.parse_args()
@@ -105,8 +107,11 @@ def main() -> None:
         for p in horizons:
             sc, base = states_for(p, args.steps)
             log = base.log
-            for solver in solvers:
+            for spec in solvers:
+                solver, _, eps = spec.partition(":")
                 sc_s = bench_scenario(p, solver, args.steps)
+                if eps:
+                    sc_s = replace(sc_s, controller=replace(sc_s.controller, eps=float(eps)))
                 ref = reference_from_scenario(sc_s)
                 ctrl = LTVMPC.from_scenario(sc_s, ref)
                 times, fails, iters = [], 0, []
@@ -122,7 +127,7 @@ def main() -> None:
                     iters.append(info.iterations)
                     fails += info.status != "solved"
                 st = np.array(times[5:])
-                rows.append({"horizon": p, "implementation": f"pushmpc/{solver}",
+                rows.append({"horizon": p, "implementation": f"pushmpc/{spec}",
                              "median_ms": float(np.median(st)),
                              "p99_ms": float(np.percentile(st, 99)),
                              "iterations_median": float(np.median(iters)), "failures": fails})

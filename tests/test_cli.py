@@ -92,3 +92,34 @@ def test_console_script_entry_point(tmp_path, scenario):
     r = subprocess.run([sys.executable, "-m", "pushmpc.cli", "run", str(tmp_path / "x.toml")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_run_goal_scenario_plans_the_pushes(tmp_path, capsys):
+    """A scenario with task.goal runs the automatic multi-push task (quasi-static plant)."""
+    p = tmp_path / "goal.toml"
+    p.write_text('name = "goal"\nplant = "quasistatic"\n[task]\ngoal = [1.65, 0.15, 3.14159]\n')
+    out = tmp_path / "out"
+    assert main(["run", str(p), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["pushes"] == 3
+    assert s["final_position_error_m"] < 0.02 and s["final_orientation_error_deg"] < 1.0
+    assert (out / "paths.png").read_bytes()[:4] == b"\x89PNG"
+    header = (out / "log.csv").read_text().splitlines()[0]
+    assert header.endswith("phase,contact,clearance")
+
+
+def test_goal_and_segments_together_are_refused(tmp_path, capsys):
+    p = tmp_path / "both.toml"
+    p.write_text('[task]\ngoal = [1.0, 0.0, 0.0]\n[[task.segments]]\nkind="line"\nlength=1.0\n')
+    assert main(["run", str(p), "--out", str(tmp_path / "o")]) == 2
+    assert "task.goal" in capsys.readouterr().err
+
+
+def test_every_shipped_scenario_is_valid():
+    from pushmpc.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    files = sorted(root.glob("*.toml"))
+    assert len(files) >= 6
+    for f in files:
+        load_scenario(f)

@@ -81,6 +81,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from pushmpc.experiments.runner import run_closed_loop
     from pushmpc.plants.base import make_plant
 
+    if sc.task.goal is not None:
+        return _run_manipulation(sc, out, args.video)
     tmp = _prepare_out(out)
     try:
         plant = make_plant(sc.plant, video=args.video)
@@ -108,6 +110,55 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{s['max_lateral_slip_m']:.4f} m, QP failures {s['qp_failures']}, step time median "
           f"{s['step_time_ms']['median']:.2f} ms / p99 {s['step_time_ms']['p99']:.2f} ms "
           f"({wall:.1f} s wall) -> {out}")
+    return 0
+
+
+def _run_manipulation(sc, out: Path, video: bool) -> int:  # type: ignore[no-untyped-def]
+    """``pushmpc run`` of a scenario with ``task.goal``: plan pushes, reposition, push."""
+    from pushmpc.experiments.manipulation import run_complete_manipulation, write_manipulation_csv
+    from pushmpc.plants.base import make_plant
+    from pushmpc.viz import plot_manipulation
+
+    tmp = _prepare_out(out)
+    try:
+        plant = make_plant(sc.plant, video=video)
+        t0 = time.perf_counter()
+        last = [-1.0]
+
+        def progress(t: float, phase: str) -> None:
+            if t - last[0] >= 5.0:
+                last[0] = t
+                sys.stderr.write(f"\r{sc.name} ({sc.plant}) t = {t:6.1f} s  {phase:<12}")
+                sys.stderr.flush()
+
+        try:
+            res = run_complete_manipulation(sc, plant, start=sc.task.start, goal=sc.task.goal,
+                                            progress=progress)
+            sys.stderr.write("\n")
+            summary = {"scenario": sc.name, "plant": sc.plant, **res.summary()}
+            if video:
+                from pushmpc.plants.render import write_video
+
+                path = write_video(plant.frames, tmp / "run.mp4",  # type: ignore[attr-defined]
+                                   fps=1.0 / sc.controller.Ts)
+                summary["video"] = path.name
+        finally:
+            plant.close()
+        summary["wall_time_s"] = time.perf_counter() - t0
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        write_manipulation_csv(res.log, tmp / "log.csv")
+        plot_manipulation(res.log, tmp / "paths.png", sc.object.size, res.goal, start=res.start,
+                          title=f"{sc.name}: final error "
+                                f"{res.final_position_error_m * 1e3:.1f} mm, "
+                                f"{res.final_orientation_error_deg:.2f}°")
+        _commit_out(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    print(f"{sc.name}: {res.pushes} pushes, final position error "
+          f"{res.final_position_error_m:.4f} m, orientation "
+          f"{res.final_orientation_error_deg:.2f} deg, {res.duration_s:.1f} s simulated "
+          f"({summary['wall_time_s']:.1f} s wall) -> {out}")
     return 0
 
 

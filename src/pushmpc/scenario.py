@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+import types
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, get_origin, get_type_hints
+from typing import Any, Union, get_args, get_origin, get_type_hints
 
 __all__ = [
     "ControllerSpec",
@@ -111,6 +112,9 @@ class TaskSpec:
                               "in Σ_r (positive = left) [m]", lo=-2.0, hi=2.0)
     segments: tuple[Segment, ...] = _f(
         MISSING, "path segments ([[task.segments]] tables)", factory=lambda: ())
+    goal: tuple[float, float, float] | None = _f(
+        None, "object goal pose (x, y, θ) [m, m, rad]: plan the pushes and repositioning "
+        "manoeuvres automatically instead of following segments", lo=-1e4, hi=1e4, n=3)
 
 
 @dataclass(frozen=True)
@@ -225,6 +229,8 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             kwargs[name] = tuple(_build(Segment, s, f"{full}[{i}]") for i, s in enumerate(value))
             continue
         ftype = hints[name]
+        if get_origin(ftype) in (Union, types.UnionType):  # optional field: X | None
+            ftype = next(a for a in get_args(ftype) if a is not type(None))
         origin = get_origin(ftype)
         if origin is tuple:
             n = meta["n"]
@@ -281,8 +287,12 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     if not isinstance(task, dict):
         raise ScenarioError(f"task: expected a table, got {task!r}")
     task = dict(task)
-    if "segments" not in task:
-        raise ScenarioError("task.segments: required (at least one [[task.segments]] table)")
+    if "segments" in task and "goal" in task:
+        raise ScenarioError("task.goal: give either task.goal (automatic multi-push plan) or "
+                            "[[task.segments]] (one push along a path), not both")
+    if "segments" not in task and "goal" not in task:
+        raise ScenarioError("task.segments: required (at least one [[task.segments]] table), "
+                            "or task.goal for an automatic multi-push plan")
     data["task"] = task
     sc = _build(Scenario, data, "")
     _check_semantics(sc)

@@ -410,14 +410,32 @@ def write_manipulation_csv(log: dict[str, NDArray[Any]], path: Path) -> None:
 def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
                            bar: Any = None) -> dict[str, Any]:
     """The paper's complete manipulation experiment, as :mod:`pushmpc.experiments.reproduce`
-    calls it: runs the task on ``plant``, writes ``manipulation.png`` and
-    ``logs/manipulation.csv`` into ``out`` and returns :meth:`ManipulationResult.summary` with
-    the parameters used (``quick`` changes nothing: the task takes seconds)."""
+    calls it: runs the task on ``plant`` with the paper's method, writes ``manipulation.png``,
+    ``logs/manipulation.csv`` and (MuJoCo, not ``quick``) the animation ``manipulation.mp4``
+    into ``out``; then runs it once more with our object feedback. Returns
+    :meth:`ManipulationResult.summary` with the parameters used and the extension's errors."""
     from pushmpc.viz import plot_manipulation
 
     sc = manipulation_scenario(plant=plant)
     st = ManipulationSettings()
-    res = run_complete_manipulation(sc, plant, settings=st)
+    video = plant == "mujoco" and not quick
+    if video:
+        from pushmpc.plants.mujoco_plant import MujocoPlant
+
+        plant_obj: Plant = MujocoPlant(render=True, width=480, height=360, fps=5.0)
+    else:
+        plant_obj = make_plant(plant)
+    try:
+        res = run_complete_manipulation(sc, plant_obj, settings=st)
+        video_name = None
+        if video:
+            from pushmpc.plants.render import write_video
+
+            # 5 frames per simulated second played at 20 fps: 4× real time
+            video_name = write_video(plant_obj.frames, out / "manipulation.mp4",  # type: ignore[attr-defined]
+                                     fps=20.0).name
+    finally:
+        plant_obj.close()
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     write_manipulation_csv(res.log, logs / "manipulation.csv")
@@ -428,7 +446,17 @@ def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
                             f"{res.final_orientation_error_deg:.2f}°")
     if bar is not None:
         bar.advance("complete_manipulation")
+    sc_fb = replace(sc, controller=replace(sc.controller, object_feedback=True))
+    fb = run_complete_manipulation(sc_fb, plant, settings=st)
+    write_manipulation_csv(fb.log, logs / "manipulation_object_feedback.csv")
+    if bar is not None:
+        bar.advance("complete_manipulation_object_feedback")
     summary = res.summary()
+    summary["video"] = video_name
+    summary["object_feedback"] = {
+        "final_position_error_m": fb.final_position_error_m,
+        "final_orientation_error_deg": fb.final_orientation_error_deg,
+        "duration_s": fb.duration_s}
     summary["parameters"] = {"scenario": asdict(sc), "settings": asdict(st),
                              "start": list(PAPER_START), "goal": list(PAPER_GOAL)}
     return summary

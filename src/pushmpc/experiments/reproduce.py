@@ -204,10 +204,30 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
         L.append("## Complete manipulation\n")
         L.append("![complete manipulation](manipulation.png)\n")
         if manip.get("video"):
-            L.append(f"Animation: [{manip['video']}]({manip['video']})\n")
+            L.append(f"Animation (4× real time): [{manip['video']}]({manip['video']})\n")
         L.append(f"Pushes: {manip['pushes']}, duration {manip['duration_s']:.1f} s, final "
                  f"position error {_fmt(manip['final_position_error_m'])} m, orientation "
                  f"{manip['final_orientation_error_deg']:.2f}°.\n")
+        fb = manip.get("object_feedback")
+        if fb:
+            L.append(f"With our object feedback (same plan, constraint and gains) the task ends "
+                     f"{_fmt(fb['final_position_error_m'])} m and "
+                     f"{fb['final_orientation_error_deg']:.2f}° from the goal.\n")
+        L.append("The plan (pushes, faces, segments) as executed:\n")
+        L.append("| push | face | segments | min robot turning radius [m] |")
+        L.append("|---|---|---|---|")
+        for i, p in enumerate(manip.get("executed", []), 1):
+            segs = ", ".join(
+                f"line {s['length']:.3f} m" if s["kind"] == "line"
+                else f"arc R = {s['radius']:.3f} m, {s['angle_deg']:+.1f}°"
+                for s in p["segments"])
+            L.append(f"| {i} | {p['face']} | {segs} | {p['min_robot_turn_radius_m']:.3f} |")
+        L.append("")
+        L.append("The pushes loop out and back because the sticking limit bounds the robot's "
+                 "turning radius from below (p_x / μ_pusher = 1.33 m here): turning the package "
+                 "by π on such radii moves it far from a goal only 1.65 m away, so the plan "
+                 "turns it in two 90° arcs whose displacements cancel. The paper does not give "
+                 "its friction, so its (more compact) paths are not reproducible exactly.\n")
         for note in manip.get("notes", []):
             L.append(f"- {note}")
         L.append("")
@@ -237,7 +257,7 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
     t0 = time.perf_counter()
     n_line = 3 * len(QUICK_PHIS if quick else PAPER_PHIS)
     manip_fn = _manipulation_runner()
-    bar = _Bar(n_line + (1 if manip_fn else 0))
+    bar = _Bar(n_line + (2 if manip_fn else 0))
     rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
     manip = manip_fn(out, plant, quick, bar) if manip_fn else None
     wall = time.perf_counter() - t0
