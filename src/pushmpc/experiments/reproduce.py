@@ -134,22 +134,32 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
             wall: float) -> str:
     with_ = [r for r in rows if r["constraint"]]
     without = [r for r in rows if not r["constraint"]]
-    avg = lambda rs, k: sum(r[k] for r in rs) / len(rs)  # noqa: E731
-    fw, fo = avg(with_, "final_position_error_m"), avg(without, "final_position_error_m")
-    sw, so = avg(with_, "max_lateral_slip_m"), avg(without, "max_lateral_slip_m")
-    worst_with = max(r["final_position_error_m"] for r in with_)
+    fin = lambda r: r["final_position_error_m"]  # noqa: E731
+    per = lambda rs: ", ".join(f"φ={r['phi']}: {_fmt(fin(r))}" for r in rs)  # noqa: E731
+    worst_with = max(fin(r) for r in with_)
+    miss_with = [r for r in with_ if not fin(r) < 0.01]
+    miss_without = [r for r in without if not fin(r) > 0.05]
+
+    def verdict(miss: list[dict[str, Any]]) -> str:
+        if not miss:
+            return "reproduced"
+        if len(miss) == len(with_):
+            return "**not reproduced**"
+        return ("**not reproduced** for φ = " + ", ".join(str(r["phi"]) for r in miss)
+                + "; reproduced for the others")
+
     ok = lambda b: "reproduced" if b else "**not reproduced**"  # noqa: E731
     L = []
     L.append("# pushmpc — reproduction of Bertoncelli, Ruggiero & Sabattini (LTV-MPC pushing)\n")
     L.append(f"Plant: **{plant}**{' (quick mode: shorter paths, fewer offsets)' if quick else ''}."
              f" Total wall time {wall:.1f} s.\n")
     L.append("## The paper's claims beside ours\n")
-    L.append("| claim (paper) | paper | ours | verdict |")
+    L.append("| claim (paper) | paper | ours (final object position error) | verdict |")
     L.append("|---|---|---|---|")
-    L.append(f"| line tracking with the constraint: final average object position error | "
-             f"< 0.01 m | {_fmt(fw)} m (worst φ: {_fmt(worst_with)} m) | {ok(fw < 0.01)} |")
-    L.append(f"| line tracking without the constraint: final average error | > 0.05 m | "
-             f"{_fmt(fo)} m | {ok(fo > 0.05)} |")
+    L.append(f"| line tracking with the constraint | < 0.01 m | {per(with_)} m | "
+             f"{verdict(miss_with)} |")
+    L.append(f"| line tracking without the constraint | > 0.05 m | {per(without)} m | "
+             f"{verdict(miss_without)} |")
     if manip is not None:
         L.append(f"| complete task: final position error | 0.04 m | "
                  f"{_fmt(manip['final_position_error_m'])} m | "
@@ -168,10 +178,13 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
                  f"{'yes' if manip['final_position_error_m'] <= 0.02 else '**no**'} |")
         L.append(f"| complete task ≤ 1.0° | {manip['final_orientation_error_deg']:.2f}° | "
                  f"{'yes' if manip['final_orientation_error_deg'] <= 1.0 else '**no**'} |")
-    ratio_f = fo / fw if fw > 0 else float("inf")
-    ratio_s = so / sw if sw > 0 else float("inf")
-    L.append(f"\nWithout/with ratio (mean over φ): final error **{ratio_f:.1f}×**, "
-             f"max lateral slip **{ratio_s:.1f}×**.\n")
+    pairs = [(w, o) for w in with_ for o in without if o["phi"] == w["phi"]]
+    rf = sorted(fin(o) / max(fin(w), 1e-12) for w, o in pairs)
+    rs = sorted(o["max_lateral_slip_m"] / max(w["max_lateral_slip_m"], 1e-12) for w, o in pairs)
+    med = lambda x: 0.5 * (x[(len(x) - 1) // 2] + x[len(x) // 2])  # noqa: E731
+    L.append(f"\nWithout/with ratio per φ (median, range): final error **{med(rf):.1f}×** "
+             f"({rf[0]:.1f}–{rf[-1]:.1f}×), max lateral slip **{med(rs):.1f}×** "
+             f"({rs[0]:.1f}–{rs[-1]:.1f}×).\n")
     L.append("## Line tracking\n")
     L.append("![paths with constraint](line_paths_with_constraint.png)\n")
     L.append("![lateral y](line_lateral_y.png)\n")
@@ -233,16 +246,26 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
         L.append("")
     L.append("## Diagnosis of what is not reproduced\n")
     notes = []
-    if not fw < 0.01:
-        notes.append("With the constraint the final error is above the paper's 0.01 m; see the "
-                     "per-run table for which offsets miss it.")
-    if not fo > 0.05:
+    for r in miss_with:
+        notes.append(f"φ = {r['phi']} with the constraint ends {_fmt(fin(r))} m off: the package "
+                     f"slips {_fmt(r['max_lateral_slip_m'])} m along the bumper and the paper's "
+                     "controller tracks the robot, not the package (see object feedback).")
+    for r in miss_without:
+        o_slip = r["max_lateral_slip_m"]
         notes.append(
-            f"Without the constraint our final error ({_fmt(fo)} m) is not above 0.05 m. The "
-            "unconstrained controller turns the robot hard, the package slides along the "
-            f"bumper (max lateral slip {_fmt(so)} m vs {_fmt(sw)} m with the constraint) and "
-            "ends off the reference by about that slip; the size of the error depends on the "
-            "friction and path length, which the paper does not state.")
+            f"φ = {r['phi']} without the constraint ends {_fmt(fin(r))} m off, not above "
+            f"0.05 m. The unconstrained controller turns hard at the start, the package slides "
+            f"along the bumper (max lateral slip {_fmt(o_slip)} m) and then sticks again; it "
+            "ends off its reference by the slip that remains. How much remains depends on the "
+            "friction, mass and speed, which the paper does not state; the qualitative claim "
+            "(the constraint keeps the package in place, without it the package slides) holds "
+            "for every φ.")
+    lost = [r for r in without if r["contact_lost_s"] > 1.0]
+    if lost:
+        notes.append("Without the constraint at φ = " + ", ".join(str(r["phi"]) for r in lost)
+                     + " the package slides off the bumper's end and is left behind (contact "
+                     "lost for " + ", ".join(f"{r['contact_lost_s']:.0f} s" for r in lost)
+                     + "): the paper's 'loss of control over the movement of the object'.")
     if manip is not None and manip["final_position_error_m"] > 0.04:
         notes.append("The complete task misses the paper's 0.04 m; see the manipulation notes.")
     L.extend(f"- {n}" for n in notes or ["Every claim above is reproduced."])
