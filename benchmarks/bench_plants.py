@@ -24,6 +24,7 @@ from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from pushmpc.experiments.bench import machine_info  # noqa: E402
 from pushmpc.plants.quasistatic import QuasiStaticPlant  # noqa: E402
 from pushmpc.scenario import Scenario, scenario_from_dict  # noqa: E402
 
@@ -89,17 +90,9 @@ def run_case(case: Case, episodes: int) -> dict[str, float]:
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, numpy {np.__version__}")
+    m = machine_info()
+    return (f"{m['processor']}, {m['cpus']} logical CPUs, {platform.system()} "
+            f"{platform.release()}, Python {m['python']}, numpy {np.__version__}")
 
 
 def main(argv: list[str] | None = None) -> int:

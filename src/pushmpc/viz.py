@@ -44,8 +44,13 @@ def plot_paths(log: dict[str, Any], path: str | Path, *, size: tuple[float, floa
         ax.plot(xy[:, 0], xy[:, 1], ls="--", lw=0.8, label=label)
     _outlines(ax, log, size, *robot_size)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    _finish(fig, ax, path, "x [m]", "y [m]", title)
+
+
+def _finish(fig: Any, ax: Any, path: str | Path, xlabel: str, ylabel: str, title: str) -> None:
+    """Labels, grid, legend and title; save and close."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(True, lw=0.3)
     ax.legend(loc="best", fontsize=8)
     if title:
@@ -61,15 +66,7 @@ def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=120)
     for label, log in runs:
         ax.plot(log["t"], log["rel_y"], lw=1.2, label=label)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("object y in Σ_r [m]")
-    ax.grid(True, lw=0.3)
-    ax.legend(loc="best", fontsize=8)
-    if title:
-        ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, ax, path, "t [s]", "object y in Σ_r [m]", title)
 
 
 def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, float],

@@ -42,7 +42,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
-from pushmpc.control.solvers import make_backend
+from pushmpc.control.solvers import QPData, make_backend
 from pushmpc.geometry import relative_pose
 from pushmpc.model.contact import rectangle_grasp_matrix
 from pushmpc.model.discretize import discretize
@@ -318,8 +318,8 @@ class LTVMPC:
             xl[idx.ravel()] = 0.0
         self.xl, self.xu = xl, xu
         self.du_max = np.array([s.da_max, s.deps_max])
-        self.solver = make_backend(s.solver, self.P, self.q0.copy(), self.Aeq, self.beq, self.G,
-                                   self.gl, self.gu, xl, xu, s.eps, s.max_iter)
+        qp = QPData(self.P, self.q0.copy(), self.Aeq, self.beq, self.G, self.gl, self.gu, xl, xu)
+        self.solver = make_backend(s.solver, qp, s.eps, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])
         self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()

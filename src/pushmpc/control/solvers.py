@@ -15,7 +15,28 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-__all__ = ["BACKENDS", "OSQPBackend", "PIQPBackend", "QPSolution", "make_backend"]
+__all__ = [
+    "BACKENDS", "ClarabelBackend", "OSQPBackend", "PIQPBackend", "QPData", "QPSolution",
+    "make_backend",
+]
+
+
+@dataclass(frozen=True)
+class QPData:
+    """The QP in split form (see the module docstring); matrices CSC with sorted indices."""
+
+    P: sp.csc_matrix
+    q: NDArray[np.float64]
+    Aeq: sp.csc_matrix
+    beq: NDArray[np.float64]
+    G: sp.csc_matrix
+    gl: NDArray[np.float64]
+    gu: NDArray[np.float64]
+    xl: NDArray[np.float64]
+    xu: NDArray[np.float64]
+
+    def unpack(self) -> tuple:
+        return (self.P, self.q, self.Aeq, self.beq, self.G, self.gl, self.gu, self.xl, self.xu)
 
 
 @dataclass(frozen=True)
@@ -39,10 +60,8 @@ class OSQPBackend:
 
     name = "osqp"
 
-    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
-                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
-                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
-                 eps: float, max_iter: int) -> None:
+    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
+        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
         import osqp
 
         n = P.shape[0]
@@ -91,10 +110,8 @@ class PIQPBackend:
 
     name = "piqp"
 
-    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
-                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
-                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
-                 eps: float, max_iter: int) -> None:
+    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
+        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
         import piqp
 
         self.Aeq = Aeq.copy()
@@ -130,10 +147,8 @@ class ClarabelBackend:
 
     name = "clarabel"
 
-    def __init__(self, P: sp.csc_matrix, q: NDArray[np.float64], Aeq: sp.csc_matrix,
-                 beq: NDArray[np.float64], G: sp.csc_matrix, gl: NDArray[np.float64],
-                 gu: NDArray[np.float64], xl: NDArray[np.float64], xu: NDArray[np.float64],
-                 eps: float, max_iter: int) -> None:
+    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
+        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
         import clarabel
 
         n = P.shape[0]
@@ -186,10 +201,11 @@ class ClarabelBackend:
 BACKENDS = {"osqp": OSQPBackend, "piqp": PIQPBackend, "clarabel": ClarabelBackend}
 
 
-def make_backend(name: str, *args: object, **kwargs: object) -> OSQPBackend | PIQPBackend:
+def make_backend(name: str, qp: QPData, eps: float, max_iter: int
+                 ) -> OSQPBackend | PIQPBackend | ClarabelBackend:
     """Instantiate a backend by name (``"piqp"``, ``"osqp"`` or ``"clarabel"``)."""
     try:
         cls = BACKENDS[name]
     except KeyError:
         raise ValueError(f"unknown QP solver {name!r}; choose one of {sorted(BACKENDS)}") from None
-    return cls(*args, **kwargs)  # type: ignore[arg-type]
+    return cls(qp, eps, max_iter)
