@@ -30,7 +30,9 @@ test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q
 
 lint: $(VENV)/.installed-test
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/mypy src/pushmpc
 
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py

@@ -550,6 +550,9 @@ class RobotPathReference:
     all :class:`~pushmpc.control.mpc.LTVMPC` reads from a reference.
     """
 
+    #: No object is pushed on this reference (``LTVMPC``'s object feedback must stay off).
+    d: float = 0.0
+
     def __init__(self, start: ArrayLike, legs: Sequence[RobotLeg], t0: float = 0.0,
                  pause: float = 0.0) -> None:
         if not legs:

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
+from numpy.typing import ArrayLike
 
 from pushmpc.geometry import box_corners
 
@@ -70,7 +71,7 @@ def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
 
 
 def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, float],
-                      goal: Sequence[float], *, start: Sequence[float] | None = None,
+                      goal: ArrayLike, *, start: ArrayLike | None = None,
                       robot_size: tuple[float, float] = (0.455, 0.381),
                       title: str = "") -> None:
     """The complete manipulation task in the plane [m] (paper's Fig. "manip").
@@ -107,7 +108,7 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
             c, ls = styles.get(kind, ("black", "--"))
             ax.plot(log["robot_x"][sl], log["robot_y"][sl], color=c, ls=ls, lw=1.1, zorder=3)
 
-    def obj_outline(pose: Sequence[float], **kw: Any) -> None:
+    def obj_outline(pose: ArrayLike, **kw: Any) -> None:
         ax.add_patch(Polygon(box_corners(pose, *size), closed=True, **kw))
 
     first = (log["obj_x"][0], log["obj_y"][0], log["obj_theta"][0])
@@ -123,7 +124,7 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
                     fontsize=8, color=OBJECT_C)
     end = (log["obj_x"][-1], log["obj_y"][-1], log["obj_theta"][-1])
     obj_outline(end, fill=True, fc=OBJECT_C, ec=OBJECT_C, alpha=0.3, lw=1.0, zorder=6)
-    g = [float(v) for v in goal]
+    g = [float(v) for v in np.asarray(goal, dtype=float).ravel()]
     obj_outline(g, fill=False, ec="tab:green", ls="--", lw=1.4, zorder=7)
     ax.plot(g[0], g[1], marker="*", ms=12, color="tab:green", zorder=8)
     arrow = 0.6 * max(size)

@@ -198,11 +198,14 @@ class ClarabelBackend:
         return QPSolution(ok, status.lower(), np.array(r.x) if ok else None, int(r.iterations))
 
 
-BACKENDS = {"osqp": OSQPBackend, "piqp": PIQPBackend, "clarabel": ClarabelBackend}
+Backend = OSQPBackend | PIQPBackend | ClarabelBackend
+
+BACKENDS: dict[str, type[Backend]] = {
+    "osqp": OSQPBackend, "piqp": PIQPBackend, "clarabel": ClarabelBackend,
+}
 
 
-def make_backend(name: str, qp: QPData, eps: float, max_iter: int
-                 ) -> OSQPBackend | PIQPBackend | ClarabelBackend:
+def make_backend(name: str, qp: QPData, eps: float, max_iter: int) -> Backend:
     """Instantiate a backend by name (``"piqp"``, ``"osqp"`` or ``"clarabel"``)."""
     try:
         cls = BACKENDS[name]

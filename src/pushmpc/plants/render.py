@@ -119,7 +119,7 @@ def write_video(frames: Sequence[NDArray[np.uint8]], path: str | Path, fps: floa
             with iio.get_writer(out, format="FFMPEG", mode="I", fps=fps, codec="libx264",
                                 pixelformat="yuv420p", macro_block_size=2) as writer:
                 for frame in frames:
-                    writer.append_data(np.asarray(frame, dtype=np.uint8))
+                    writer.append_data(np.asarray(frame, dtype=np.uint8))  # type: ignore[attr-defined]
             return out
         except Exception:  # no ffmpeg binary or encoder: fall back to GIF
             out.unlink(missing_ok=True)
