@@ -9,6 +9,8 @@ the right end (−y side of the robot) of the line contact.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -60,18 +62,16 @@ def line_contact_grasp_matrix(
     ``theta_r``) with the torque about the object's centre. ``grasp_matrix`` is the special case
     ``points = [(−s, −s), (−s, s)]``.
     """
-    pts = np.asarray(points, dtype=float).reshape(2, 2)
+    (p1x, p1y), (p2x, p2y) = np.asarray(points, dtype=float).reshape(2, 2).tolist()
     tm = friction_cone_angle(mu)
-    G = np.empty((3, 4))
-    col = 0
-    for px, py in pts:
-        for ang in (-tm, tm):
-            fx, fy = np.cos(ang), np.sin(ang)  # in Σ_r
-            G[0, col] = np.cos(theta_r + ang)
-            G[1, col] = np.sin(theta_r + ang)
-            G[2, col] = px * fy - py * fx
-            col += 1
-    return G
+    c, s = math.cos(tm), math.sin(tm)  # edge directions in Σ_r: (c, −s) right, (c, s) left
+    cr, sr = math.cos(theta_r - tm), math.sin(theta_r - tm)
+    cl, sl = math.cos(theta_r + tm), math.sin(theta_r + tm)
+    return np.array([
+        [cr, cl, cr, cl],
+        [sr, sl, sr, sl],
+        [-p1x * s - p1y * c, p1x * s - p1y * c, -p2x * s - p2y * c, p2x * s - p2y * c],
+    ])
 
 
 def contact_overlap(
