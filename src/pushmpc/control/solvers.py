@@ -123,7 +123,7 @@ class PIQPBackend:
         # PIQP also checks the duality gap, by default to 1e-8/1e-9 whatever eps_abs says;
         # hold it to the same tolerance as the residuals.
         s.settings.eps_duality_gap_abs = eps
-        s.settings.eps_duality_gap_rel = eps
+        s.settings.eps_duality_gap_rel = min(eps, 1e-8)
         s.settings.max_iter = max_iter
         # The data change little from step to step: keep the Ruiz scaling of the first setup
         # (update 97 → 23 µs at p = 20, benchmarks/bench_controller.py).
