@@ -97,8 +97,8 @@ def main() -> None:
     ap.add_argument("--horizons", default="5,10,20,40,80")
     ap.add_argument("--solvers", default="piqp,clarabel,osqp:1e-4,osqp:1e-3",
                     help="backend[:eps] list (eps defaults to the scenario's 1e-6)")
-    ap.add_argument("--steps", type=int, default=250)
-    ap.add_argument("--naive-steps", type=int, default=30)
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--naive-steps", type=int, default=20)
     args = ap.parse_args()
     horizons = [int(h) for h in args.horizons.split(",")]
     solvers = args.solvers.split(",")
