@@ -12,7 +12,8 @@ determined, so any positive scale of ``H`` gives the same kinematics. The contro
 which maps contact forces measured in units of ``force_unit`` newtons to twists in m/s and rad/s
 such that a pure push of ``f_max`` newtons moves the object at ``v_nom``. The controller takes
 ``force_unit = f_max``: its ``f_c`` is dimensionless, 1 being the sliding force μ_g m g at the
-nominal speed, which keeps the paper's force weights (1e-3) from biasing the speed.
+nominal speed, so the paper's force weights (1e-3) regularize it by the same amount whatever
+the package's weight.
 """
 
 from __future__ import annotations
