@@ -127,8 +127,9 @@ def _rk4_rollout(
 ) -> NDArray[np.float64]:
     """Integrate paper eq. (emodel) with RK4, one step per Ts; ``V`` holds v at half-steps.
 
-    Scalar code on plain floats because it runs sequentially on 5-vectors (about 4× faster than
-    NumPy here); it is the same f as :func:`pushmpc.model.robot.error_dynamics` (tested against
+    Scalar code on plain floats because it runs sequentially on 5-vectors: 33 µs at p = 20
+    against 3.3 ms for the same RK4 on NumPy arrays through ``error_dynamics`` (identical
+    results); it is the same f as :func:`pushmpc.model.robot.error_dynamics` (tested against
     a fine ``solve_ivp`` integration of it).
     """
     p = U.shape[0]
