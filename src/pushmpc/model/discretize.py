@@ -20,7 +20,7 @@ def batched_expm(M: ArrayLike) -> NDArray[np.float64]:
     matrix is a Taylor polynomial of degree ≤ 14 chosen from the norm (truncation error below
     double rounding), and the
     result is squared s times. For the small, well-scaled matrices of the MPC (‖A Ts‖ ≲ 0.3) no
-    squaring is needed and the whole batch costs a handful of batched matmuls — about 5× faster
+    squaring is needed and the whole batch costs a handful of batched matmuls — about 2× faster
     than ``scipy.linalg.expm`` on a batch of 20 7×7 matrices; the tests check agreement with
     SciPy to 1e-13.
     """
