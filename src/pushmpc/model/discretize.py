@@ -22,7 +22,7 @@ def batched_expm(M: ArrayLike) -> NDArray[np.float64]:
     result is squared s times. For the small, well-scaled matrices of the MPC (‖A Ts‖ ≲ 0.3) no
     squaring is needed and the whole batch costs a handful of batched matmuls — about 2× faster
     than ``scipy.linalg.expm`` on a batch of 20 7×7 matrices; the tests check agreement with
-    SciPy to 1e-13.
+    SciPy (tests/test_expm.py).
     """
     M = np.asarray(M, dtype=float)
     if M.ndim < 2 or M.shape[-1] != M.shape[-2]:
