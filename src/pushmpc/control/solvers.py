@@ -3,8 +3,9 @@
 The QP is given in split form ``min ½ xᵀPx + qᵀx`` s.t. ``A_eq x = b_eq``, ``g_l ≤ G x ≤ g_u``,
 ``x_l ≤ x ≤ x_u`` with fixed sparsity; per step only ``q``, the values of ``A_eq`` (in its CSC data
 order), ``b_eq`` and the bounds of ``G`` change. ``benchmarks/bench_controller.py`` compares the
-backends; PIQP is the default because it was both the fastest and the only one that met the
-tolerances on every step of the pushing QP (see the README's performance table).
+backends; PIQP is the default: of the two that met their tolerance on every step of the pushing
+QP (PIQP, Clarabel) it was 2.4× faster at p = 20, and OSQP failed on up to half the steps (see
+the README's performance table).
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ class PIQPBackend:
         s.settings.eps_duality_gap_rel = min(eps, 1e-8)
         s.settings.max_iter = max_iter
         # The data change little from step to step: keep the Ruiz scaling of the first setup
-        # (update 97 → 23 µs at p = 20, benchmarks/bench_controller.py).
+        # (measured: update 97 → 23 µs at p = 20).
         s.settings.preconditioner_reuse_on_update = True
         s.setup(P, q, self.Aeq, beq, G, gl, gu, xl, xu)
         self.solver = s
