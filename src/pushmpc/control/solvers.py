@@ -1,4 +1,4 @@
-"""QP backends for the MPC: the same QP, handed to OSQP (ADMM) or PIQP (interior point).
+"""QP backends for the MPC: the same QP, handed to PIQP or Clarabel (interior point) or OSQP (ADMM).
 
 The QP is given in split form ``min ½ xᵀPx + qᵀx`` s.t. ``A_eq x = b_eq``, ``g_l ≤ G x ≤ g_u``,
 ``x_l ≤ x ≤ x_u`` with fixed sparsity; per step only ``q``, the values of ``A_eq`` (in its CSC data
