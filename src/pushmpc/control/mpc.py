@@ -120,6 +120,8 @@ class StepInfo:
     eps: float
     forces: tuple[float, float, float, float]
     """First-step contact forces f_c in units of the sliding force f_max (dimensionless)."""
+    error: NDArray[np.float64]
+    """The error e[k] the step started from (paper eq. (errordef))."""
 
 
 def _rk4_rollout(
@@ -398,10 +400,8 @@ class LTVMPC:
         Vk = V[0::2]  # v at t_k + i Ts, i = 0..p
 
         # predict with the shifted previous solution
-        if self.x_prev is not None:
-            U_tilde = self.x_prev[self.shift_idx][self.iu]
-        else:
-            U_tilde = np.zeros((p, NU))
+        x_shift = self.x_prev[self.shift_idx] if self.x_prev is not None else None
+        U_tilde = x_shift[self.iu] if x_shift is not None else np.zeros((p, NU))
         E = _rk4_rollout(e0, U_tilde, V, Ts)
 
         # linearize + discretize (batched)
@@ -439,8 +439,7 @@ class LTVMPC:
 
         t_solve = time.perf_counter()
         self.solver.update(q, Ax, beq, self.gl, self.gu)
-        x0 = self.x_prev[self.shift_idx] if self.x_prev is not None else None
-        sol = self.solver.solve(x0)
+        sol = self.solver.solve(x_shift)
         solve_time = time.perf_counter() - t_solve
         status = sol.status
         ok = sol.ok
@@ -456,8 +455,8 @@ class LTVMPC:
             self.failures += 1
             push = float("nan")
             forces = (float("nan"),) * 4
-            if self.x_prev is not None and self.failures <= p:
-                x = self.x_prev[self.shift_idx]
+            if x_shift is not None and self.failures <= p:
+                x = x_shift
                 self.x_prev = x
                 a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
                 status = f"fallback-shift({status})"
@@ -473,4 +472,4 @@ class LTVMPC:
         self.w_cmd = min(max(self.w_cmd + Ts * eps, -s.w_max), s.w_max)
         step_time = time.perf_counter() - t_start
         return StepInfo(status, sol.iterations, push, solve_time, step_time, a, eps,
-                        forces)  # type: ignore[arg-type]
+                        forces, e0)  # type: ignore[arg-type]

@@ -296,8 +296,8 @@ def run_complete_manipulation(
                         f"(t = {t:.1f} s, measured gap {gap * 1e3:.1f} mm, overlap "
                         f"{overlap * 1e3:.0f} mm; needs gap <= {st.contact_gap * 1e3:.1f} mm)")
             phase = f"{kind}{n_push}"
-            e = ctrl.error(t, meas.robot_pose, meas.object_pose)
             info = ctrl.step(t, meas.robot_pose, meas.object_pose)
+            e = info.error
             obj_ref = ref.object(t) if kind == "push" else obj_hold
             clear = footprint_clearance(meas.robot_pose, meas.object_pose, size, geo)
             _log(rows, ref, meas, t, e, cmd, info, obj_ref, gap, overlap, phase, contact, clear)

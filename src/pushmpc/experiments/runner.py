@@ -86,9 +86,8 @@ def run_closed_loop(
         for k in range(n):
             t = k * Ts
             cmd = ctrl.command  # Algorithm 1, line 1: send the previous command
-            e = ctrl.error(t, meas.robot_pose, meas.object_pose)
             info = ctrl.step(t, meas.robot_pose, meas.object_pose)
-            _log(rows, sc, ref, meas, t, e, cmd, info)
+            _log(rows, sc, ref, meas, t, info.error, cmd, info)
             if progress is not None:
                 progress(k + 1, n)
             if k < n - 1:
