@@ -24,8 +24,7 @@ from threadpoolctl import threadpool_limits
 
 from pushmpc.experiments.bench import machine_info
 from pushmpc.experiments.reproduce import line_scenario
-from pushmpc.experiments.runner import run_closed_loop
-from pushmpc.plants.base import make_plant
+from pushmpc.simulation import make_plant, simulate
 
 
 class _Timed:
@@ -40,14 +39,20 @@ class _Timed:
         self.seconds += time.perf_counter() - t
         return m
 
-    def step(self, v, w):
+    def step(self, command):
         t = time.perf_counter()
-        m = self.plant.step(v, w)
+        m = self.plant.step(command)
         self.seconds += time.perf_counter() - t
         return m
 
     def close(self):
         self.plant.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 def main() -> None:
@@ -61,9 +66,9 @@ def main() -> None:
             sc = sc.with_(duration=30.0)
             walls, ctrl, phys = [], [], []
             for _ in range(args.repeats):
-                plant = _Timed(make_plant(plant_name))
+                plant = _Timed(make_plant(sc))
                 t0 = time.perf_counter()
-                res = run_closed_loop(sc, plant)  # type: ignore[arg-type]
+                res = simulate(sc, plant=plant)  # type: ignore[arg-type]
                 walls.append(time.perf_counter() - t0)
                 ctrl.append(float(res.log["step_time"].sum()))
                 phys.append(plant.seconds)

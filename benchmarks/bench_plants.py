@@ -25,8 +25,8 @@ from dataclasses import dataclass  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pushmpc.experiments.bench import machine_info  # noqa: E402
+from pushmpc.model.params import ObjectParams, RobotParams  # noqa: E402
 from pushmpc.plants.quasistatic import QuasiStaticPlant  # noqa: E402
-from pushmpc.scenario import Scenario, scenario_from_dict  # noqa: E402
 
 try:  # optional: also limits pools loaded by other libraries
     from threadpoolctl import threadpool_limits
@@ -34,6 +34,12 @@ except ImportError:  # pragma: no cover
     threadpool_limits = None
 
 EPISODE_S = 30.0
+TS = 0.1
+"""Control period [s] (the paper's)."""
+ROBOT = RobotParams()
+"""The default robot (Pioneer 3-DX with a 0.40 m bumper 0.25 m ahead of the axle)."""
+OBJECT = ObjectParams()
+"""The default package (0.3 × 0.3 m, 2 kg, μ_ground = 0.5, μ_pusher = 0.3)."""
 
 
 @dataclass(frozen=True)
@@ -54,25 +60,20 @@ CASES = (
 )
 
 
-def scenario() -> Scenario:
-    return scenario_from_dict({"task": {"segments": [{"kind": "line", "length": 2.0}]}})
-
-
 def run_case(case: Case, episodes: int) -> dict[str, float]:
-    sc = scenario()
-    n_steps = round(EPISODE_S / sc.controller.Ts)
-    plant = QuasiStaticPlant()
+    n_steps = round(EPISODE_S / TS)
+    plant = QuasiStaticPlant(ROBOT, OBJECT, TS, object_pose=case.object_pose)
     commands = [case.command(k) for k in range(n_steps)]
     per_step = np.empty((episodes, n_steps))
     totals = np.empty(episodes)
     clock = time.perf_counter
     for e in range(episodes + 1):  # the first episode warms up and is discarded
         t0 = clock()
-        plant.reset(sc, (0.0, 0.0, 0.0), case.object_pose)
+        plant.reset()
         steps = np.empty(n_steps)
-        for k, (v, w) in enumerate(commands):
+        for k, command in enumerate(commands):
             ts = clock()
-            plant.step(v, w)
+            plant.step(command)
             steps[k] = clock() - ts
         total = clock() - t0
         if e:

@@ -85,7 +85,9 @@ def test_bench_json(capsys):
     assert main(["bench", "--horizons", "5,10", "--steps", "20", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["horizon"] for r in rows] == [5, 10]
-    assert all(r["median_ms"] > 0 and r["p99_ms"] >= r["median_ms"] for r in rows)
+    # 20 closed-loop steps, the first 5 dropped as warm-up; every QP solved
+    assert all(r["steps"] == 16 and r["qp_failures"] == 0 for r in rows)
+    assert all(r["iterations_median"] >= 1 for r in rows)
 
 
 def test_console_script_entry_point(tmp_path, scenario):

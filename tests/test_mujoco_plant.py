@@ -17,33 +17,33 @@ import numpy as np
 import pytest
 
 from pushmpc.geometry import relative_pose
+from pushmpc.interfaces import Plant
 from pushmpc.model.limit_surface import GRAVITY, LimitSurface
-from pushmpc.plants.base import Plant, make_plant
-from pushmpc.plants.mujoco_plant import MujocoPlant, support_points
-from pushmpc.scenario import Scenario, scenario_from_dict
+from pushmpc.model.params import ObjectParams, RobotParams
+from pushmpc.plants import create_plant
+from pushmpc.plants.mujoco_plant import MujocoPlant, assets_dir, build_model, support_points
+from pushmpc.plants.settings import MujocoSettings
+
+TS = 0.1  # control period [s]
+FAR = (-5.0, 0.0, 0.0)  # robot pose far away from a package at the origin
 
 
-def _scenario(obj: dict | None = None, robot: dict | None = None,
-              mj: dict | None = None) -> Scenario:
-    data: dict = {"plant": "mujoco", "task": {"segments": [{"kind": "line", "length": 2.0}]}}
-    if obj:
-        data["object"] = obj
-    if robot:
-        data["robot"] = robot
-    if mj:
-        data["mujoco"] = mj
-    return scenario_from_dict(data)
-
-
-def _touching(sc: Scenario, robot_pose: tuple[float, float, float]) -> np.ndarray:
+def _touching(robot: RobotParams, obj: ObjectParams,
+              robot_pose: tuple[float, float, float]) -> np.ndarray:
     """Package pose centred on the bumper, its rear face touching it."""
     x, y, th = robot_pose
-    d = sc.robot.bumper_offset + 0.5 * sc.object.size[0]
+    d = robot.bumper_offset + 0.5 * obj.size[0]
     return np.array([x + d * math.cos(th), y + d * math.sin(th), th])
 
 
-def _breakaway(plant: MujocoPlant, sc: Scenario, kind: str, ref: float,
-               angle: float = 0.0) -> float:
+def _lone_package(obj: ObjectParams) -> MujocoPlant:
+    """A plant whose robot stays far away from the package (at the origin), reset."""
+    p = MujocoPlant(RobotParams(), obj, TS, robot_pose=FAR, object_pose=(0.0, 0.0, 0.0))
+    p.reset()
+    return p
+
+
+def _breakaway(obj: ObjectParams, kind: str, ref: float, angle: float = 0.0) -> float:
     """Smallest slowly ramped load (pure force through the centre at ``angle``, or pure torque)
     at which the package breaks away, as a fraction of ``ref``.
 
@@ -51,10 +51,10 @@ def _breakaway(plant: MujocoPlant, sc: Scenario, kind: str, ref: float,
     instant the centre moves at 1 mm/s (force) or the footprint's corner at 1 mm/s (torque). The
     detection lag is below 0.5 % of ref.
     """
-    plant.reset(sc, [-5.0, 0.0, 0.0], [0.0, 0.0, 0.0])  # robot far away
+    plant = _lone_package(obj)
     m, d, g = plant.model, plant.data, plant.geometry
     b, qv = g.package_body, g.package_qvel
-    corner = 0.5 * math.hypot(*sc.object.size)
+    corner = 0.5 * math.hypot(*obj.size)
     dt = m.opt.timestep
     for i in range(int(6.0 / dt)):
         t = (i + 1) * dt
@@ -67,66 +67,64 @@ def _breakaway(plant: MujocoPlant, sc: Scenario, kind: str, ref: float,
         speed = (math.hypot(d.qvel[qv], d.qvel[qv + 1]) if kind == "force"
                  else abs(d.qvel[qv + 2]) * corner)
         if speed > 1e-3:
-            d.xfrc_applied[b] = 0.0
             return load / ref
     raise AssertionError(f"no breakaway up to {load / ref:.3f} of the reference {kind}")
 
 
-@pytest.fixture(scope="module")
-def plant() -> MujocoPlant:
-    p = MujocoPlant()
-    yield p
-    p.close()
-
-
-def test_make_plant_and_protocol() -> None:
-    p = make_plant("mujoco")
+def test_create_plant_and_protocol() -> None:
+    p = create_plant("mujoco", RobotParams(), ObjectParams(), TS, robot_pose=(1.0, 2.0, 0.0),
+                     wheel_ki=0.0)
     assert isinstance(p, MujocoPlant)
     assert isinstance(p, Plant)
     assert p.name == "mujoco"
+    assert p.substeps == 50  # 0.1 s / 2 ms
+    # object_pose=None: touching the bumper, centred: 0.25 + 0.3/2 = 0.4 m ahead of the axle.
+    m0 = p.reset()
+    np.testing.assert_allclose(m0.robot_pose, (1.0, 2.0, 0.0), atol=2e-4)
+    np.testing.assert_allclose(m0.object_pose, (1.4, 2.0, 0.0), atol=2e-4)
+    p.close()
 
 
 @pytest.mark.parametrize("size", [(0.3, 0.3), (0.45, 0.25)])
 def test_support_points_reproduce_uniform_pressure_radius(size: tuple[float, float]) -> None:
     """All four points at the footprint's mean distance from the centre, m_max / (μ m g)."""
-    sc = _scenario(obj={"size": list(size)})
-    ls = LimitSurface.rectangle(*size, sc.object.mass, sc.object.mu_ground)
-    r = np.hypot(*support_points(sc.object).T)
+    obj = ObjectParams(size=size)
+    ls = LimitSurface.rectangle(*size, obj.mass, obj.mu_ground)
+    r = np.hypot(*support_points(obj).T)
     np.testing.assert_allclose(r, ls.m_max / ls.f_max, rtol=1e-12)
     if size[0] == size[1]:  # DESIGN.md §3: half-width 0.3826 a / √2 for a square of side a
-        np.testing.assert_allclose(np.abs(support_points(sc.object)), 0.38260 * 0.3 / math.sqrt(2),
+        np.testing.assert_allclose(np.abs(support_points(obj)), 0.38260 * 0.3 / math.sqrt(2),
                                    rtol=1e-4)
 
 
 @pytest.mark.parametrize(("size", "mass", "mu"), [((0.3, 0.3), 2.0, 0.5), ((0.45, 0.25), 5.0, 0.3)])
-def test_identification_uniform_pressure(plant: MujocoPlant, size: tuple[float, float],
-                                         mass: float, mu: float) -> None:
+def test_identification_uniform_pressure(size: tuple[float, float], mass: float,
+                                         mu: float) -> None:
     """Measured breakaway force (three directions) and torque within 5 % of the closed form."""
-    sc = _scenario(obj={"size": list(size), "mass": mass, "mu_ground": mu})
+    obj = ObjectParams(size=size, mass=mass, mu_ground=mu)
     ls = LimitSurface.rectangle(*size, mass, mu)
     for angle in (0.0, math.pi / 7, math.pi / 4):
-        f = _breakaway(plant, sc, "force", ls.f_max, angle)
+        f = _breakaway(obj, "force", ls.f_max, angle)
         assert abs(f - 1.0) < 0.05, f"force at {angle:.2f} rad: {f:.4f} f_max"
-    t = _breakaway(plant, sc, "torque", ls.m_max)
+    t = _breakaway(obj, "torque", ls.m_max)
     assert abs(t - 1.0) < 0.05, f"torque: {t:.4f} m_max"
 
 
-def test_identification_corner_support(plant: MujocoPlant) -> None:
+def test_identification_corner_support() -> None:
     """pressure = "corners": torque μ m g √(L² + W²)/2 and force μ m g, within 5 %."""
     size, mass, mu = (0.4, 0.3), 3.0, 0.4
-    sc = _scenario(obj={"size": list(size), "mass": mass, "mu_ground": mu, "pressure": "corners"})
+    obj = ObjectParams(size=size, mass=mass, mu_ground=mu, pressure="corners")
     f_max = mu * mass * GRAVITY
     m_corner = f_max * 0.5 * math.hypot(*size)
-    assert abs(_breakaway(plant, sc, "force", f_max) - 1.0) < 0.05
-    assert abs(_breakaway(plant, sc, "torque", m_corner) - 1.0) < 0.05
+    assert abs(_breakaway(obj, "force", f_max) - 1.0) < 0.05
+    assert abs(_breakaway(obj, "torque", m_corner) - 1.0) < 0.05
     # Sanity: the corner value really differs from the uniform one (by 1.7× for this box).
     assert m_corner / LimitSurface.rectangle(*size, mass, mu).m_max > 1.6
 
 
-def test_no_creep_below_friction_limit(plant: MujocoPlant) -> None:
+def test_no_creep_below_friction_limit() -> None:
     """A push of 0.95 f_max held for 3 s moves the package by less than 0.1 mm."""
-    sc = _scenario()
-    plant.reset(sc, [-5.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    plant = _lone_package(ObjectParams())
     m, d, g = plant.model, plant.data, plant.geometry
     f = 0.95 * LimitSurface.rectangle(0.3, 0.3, 2.0, 0.5).f_max
     x0 = d.qpos[g.package_qpos]
@@ -136,25 +134,29 @@ def test_no_creep_below_friction_limit(plant: MujocoPlant) -> None:
     assert abs(d.qpos[g.package_qpos] - x0) < 1e-4
 
 
-def test_coasting_package_stops_like_coulomb(plant: MujocoPlant) -> None:
+def test_coasting_package_stops_like_coulomb() -> None:
     """Kinetic friction is dry friction: from 0.2 m/s the package stops after v²/(2 μ g)."""
-    sc = _scenario()
-    plant.reset(sc, [-5.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    obj = ObjectParams()
+    plant = _lone_package(obj)
     m, d, g = plant.model, plant.data, plant.geometry
     d.qvel[g.package_qvel] = 0.2
     x0 = d.qpos[g.package_qpos]
     mujoco.mj_step(m, d, nstep=200)
-    expected = 0.2**2 / (2 * sc.object.mu_ground * GRAVITY)
+    expected = 0.2**2 / (2 * obj.mu_ground * GRAVITY)
     assert abs(d.qvel[g.package_qvel]) < 1e-6
     assert abs((d.qpos[g.package_qpos] - x0) - expected) < 0.05 * expected
 
 
-def test_straight_push_keeps_package_centred(plant: MujocoPlant) -> None:
-    """v = 0.2 m/s over 2 m at a 0.5 rad heading: lateral drift < 5 mm, yaw < 1°, v within 2 %."""
-    sc = _scenario()
+def test_straight_push_keeps_package_centred() -> None:
+    """v = 0.2 m/s over 2 m at a 0.5 rad heading: lateral drift < 5 mm, yaw < 1°, v within 2 %.
+
+    The package starts at the default pose: touching the bumper, centred."""
     th0 = 0.5
-    m0 = plant.reset(sc, [1.0, -2.0, th0], _touching(sc, (1.0, -2.0, th0)))
+    plant = MujocoPlant(RobotParams(), ObjectParams(), TS, robot_pose=(1.0, -2.0, th0))
+    m0 = plant.reset()
     c, s = math.cos(th0), math.sin(th0)
+    # 0.25 m bumper offset + 0.15 m half length ahead of the axle.
+    np.testing.assert_allclose(m0.object_pose, (1.0 + 0.4 * c, -2.0 + 0.4 * s, th0), atol=2e-4)
 
     def lateral(meas) -> float:  # object offset from the robot's line, initial heading frame
         dx, dy = meas.object_pose[:2] - meas.robot_pose[:2]
@@ -163,7 +165,7 @@ def test_straight_push_keeps_package_centred(plant: MujocoPlant) -> None:
     lat0, yaw0 = lateral(m0), m0.object_pose[2]
     travelled, worst_lat, worst_yaw, speeds = 0.0, 0.0, 0.0, []
     while travelled < 2.0:
-        meas = plant.step(0.2, 0.0)
+        meas = plant.step((0.2, 0.0))
         travelled = float(np.dot(meas.object_pose[:2] - m0.object_pose[:2], [c, s]))
         worst_lat = max(worst_lat, abs(lateral(meas) - lat0))
         worst_yaw = max(worst_yaw, abs(meas.object_pose[2] - yaw0))
@@ -177,34 +179,34 @@ def test_straight_push_keeps_package_centred(plant: MujocoPlant) -> None:
     assert 0.8 * f_max < plant.contact_force() < 1.3 * f_max
 
 
-def test_free_drive_tracks_command(plant: MujocoPlant) -> None:
+def test_free_drive_tracks_command() -> None:
     """v = 0.3 m/s, ω = 0.5 rad/s (package out of the way): steady state within 2 %."""
-    sc = _scenario()
-    plant.reset(sc, [0.0, 0.0, 0.0], [10.0, 10.0, 0.0])
-    vel = np.array([plant.step(0.3, 0.5).robot_velocity for _ in range(30)])
+    plant = MujocoPlant(RobotParams(), ObjectParams(), TS, object_pose=(10.0, 10.0, 0.0))
+    plant.reset()
+    vel = np.array([plant.step((0.3, 0.5)).robot_velocity for _ in range(30)])
     v, w = vel[-10:].mean(axis=0)
     assert abs(v - 0.3) < 0.02 * 0.3 and abs(w - 0.5) < 0.02 * 0.5, (v, w)
 
 
-def test_turning_push_sticks_below_and_slides_above_the_friction_limit(
-        plant: MujocoPlant) -> None:
+def test_turning_push_sticks_below_and_slides_above_the_friction_limit() -> None:
     """Centred push at v = 0.2: sticking needs |ω/v| ≤ μ_p / p_x (0.15 rad/s here).
 
     At half the limit the package stays on the bumper (< 3 mm lateral slip in 3 s) and the turn
     rate is tracked within 2 %; at 1.5× the limit it slides (> 30 mm).
     """
-    sc = _scenario()
-    p_x = sc.robot.bumper_offset + 0.5 * sc.object.size[0]
-    w_limit = sc.object.mu_pusher / p_x * 0.2
+    robot, obj = RobotParams(), ObjectParams()
+    p_x = robot.bumper_offset + 0.5 * obj.size[0]
+    w_limit = obj.mu_pusher / p_x * 0.2
+    plant = MujocoPlant(robot, obj, TS)
     slips = []
     for factor in (0.5, 1.5):
-        plant.reset(sc, [0.0, 0.0, 0.0], _touching(sc, (0.0, 0.0, 0.0)))
+        plant.reset()
         for _ in range(10):
-            plant.step(0.2, 0.0)
+            plant.step((0.2, 0.0))
         w = factor * w_limit
         rel0 = None
         for k in range(35):
-            meas = plant.step(0.2, w)
+            meas = plant.step((0.2, w))
             if k == 4:
                 rel0 = relative_pose(meas.robot_pose, meas.object_pose)
         rel = relative_pose(meas.robot_pose, meas.object_pose)
@@ -215,53 +217,197 @@ def test_turning_push_sticks_below_and_slides_above_the_friction_limit(
     assert slips[1] > 30e-3, f"slip above the limit {slips[1] * 1e3:.2f} mm"
 
 
-def test_command_limits_and_ramp(plant: MujocoPlant) -> None:
+def test_command_limits_and_ramp() -> None:
     """Commands are clamped to the speed limits and ramped at the acceleration limits."""
-    sc = _scenario()
-    rb = sc.robot
-    plant.reset(sc, [0.0, 0.0, 0.0], [10.0, 10.0, 0.0])
-    first = plant.step(5.0, 0.0).robot_velocity[0]
-    assert abs(first - rb.max_accel * sc.controller.Ts) < 0.1 * rb.max_accel * sc.controller.Ts
+    rb = RobotParams()
+    plant = MujocoPlant(rb, ObjectParams(), TS, object_pose=(10.0, 10.0, 0.0))
+    plant.reset()
+    first = plant.step((5.0, 0.0)).robot_velocity[0]
+    assert abs(first - rb.max_accel * TS) < 0.1 * rb.max_accel * TS
     for _ in range(60):
-        meas = plant.step(5.0, 0.0)
+        meas = plant.step((5.0, 0.0))
     assert abs(meas.robot_velocity[0] - rb.max_speed) < 0.02 * rb.max_speed
-    plant.reset(sc, [0.0, 0.0, 0.0], [10.0, 10.0, 0.0])
-    w1 = plant.step(0.0, 50.0).robot_velocity[1]
-    assert abs(w1 - rb.max_ang_accel * sc.controller.Ts) < 0.1 * rb.max_ang_accel * 0.1
+    plant.reset()
+    w1 = plant.step((0.0, 50.0)).robot_velocity[1]
+    assert abs(w1 - rb.max_ang_accel * TS) < 0.1 * rb.max_ang_accel * TS
 
 
-def test_reset_places_robot_and_package_at_rest(plant: MujocoPlant) -> None:
-    sc = _scenario(obj={"size": [0.4, 0.25]}, robot={"bumper_offset": 0.3, "wheel_radius": 0.1})
+def test_reset_places_robot_and_package_at_rest() -> None:
+    robot = RobotParams(bumper_offset=0.3, wheel_radius=0.1)
+    obj = ObjectParams(size=(0.4, 0.25))
     pose = (0.5, -0.7, 2.5)
-    obj = _touching(sc, pose)
-    m0 = plant.reset(sc, pose, obj)
+    obj_pose = _touching(robot, obj, pose)
+    plant = MujocoPlant(robot, obj, TS)
+    m0 = plant.reset(pose, obj_pose)
     assert m0.t == 0.0
     np.testing.assert_allclose(m0.robot_pose, pose, atol=2e-4)
-    np.testing.assert_allclose(m0.object_pose, obj, atol=2e-4)
+    np.testing.assert_allclose(m0.object_pose, obj_pose, atol=2e-4)
     np.testing.assert_allclose(m0.robot_velocity, 0.0, atol=5e-3)
-    assert plant.model.body_subtreemass[plant.geometry.base_body] == pytest.approx(sc.robot.mass)
-    meas = plant.step(0.0, 0.0)
-    assert meas.t == pytest.approx(sc.controller.Ts)
+    assert plant.model.body_subtreemass[plant.geometry.base_body] == pytest.approx(robot.mass)
+    meas = plant.step((0.0, 0.0))
+    assert meas.t == pytest.approx(TS)
+    # reset() without poses goes back to the construction-time ones: robot at the origin, the
+    # package touching the bumper, 0.3 + 0.2 = 0.5 m ahead.
+    m1 = plant.reset()
+    assert m1.t == 0.0
+    np.testing.assert_allclose(m1.robot_pose, (0.0, 0.0, 0.0), atol=2e-4)
+    np.testing.assert_allclose(m1.object_pose, (0.5, 0.0, 0.0), atol=2e-4)
 
 
 def test_timestep_must_divide_control_period() -> None:
-    sc = _scenario(mj={"timestep": 0.003})
-    with pytest.raises(ValueError, match="whole multiple"):
-        MujocoPlant().reset(sc, [0, 0, 0], [1, 0, 0])
+    """Checked at construction, with a message naming both periods."""
+    with pytest.raises(ValueError, match=r"Ts \(0\.1 s\) must be a whole multiple of the "
+                                         r"physics timestep settings\.timestep \(0\.003 s\)"):
+        MujocoPlant(RobotParams(), ObjectParams(), 0.1, MujocoSettings(timestep=0.003))
+    with pytest.raises(ValueError, match="whole multiple"):  # shorter than one physics step
+        MujocoPlant(RobotParams(), ObjectParams(), 0.001)
+    with pytest.raises(ValueError, match="Ts must be > 0"):
+        MujocoPlant(RobotParams(), ObjectParams(), 0.0)
+    # Ts = 0.05 s with a 5 ms timestep: 10 substeps.
+    p = MujocoPlant(RobotParams(), ObjectParams(), 0.05, MujocoSettings(timestep=0.005))
+    assert p.substeps == 10 and p.model.opt.timestep == 0.005
+
+
+def test_step_before_reset_and_bad_arguments() -> None:
+    p = MujocoPlant(RobotParams(), ObjectParams(), TS)
+    with pytest.raises(RuntimeError, match="reset"):
+        p.step((0.1, 0.0))
+    p.reset()
+    with pytest.raises(ValueError, match="finite"):
+        p.step((math.nan, 0.0))
+    with pytest.raises(ValueError, match="robot_pose"):
+        p.reset(robot_pose=(0.0, 0.0))
+    with pytest.raises(ValueError, match="object_pose"):
+        MujocoPlant(RobotParams(), ObjectParams(), TS, object_pose=(0.0, math.inf, 0.0))
+
+
+def test_context_manager_closes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``with`` returns the plant and closes it on exit, also on an exception; close twice is
+    harmless."""
+    with MujocoPlant(RobotParams(), ObjectParams(), TS) as p:
+        assert isinstance(p, MujocoPlant)
+        p.reset()
+        p.step((0.1, 0.0))
+    p.close()  # already closed: a no-op
+    reason = _renderer_available()
+    if reason:
+        pytest.skip(reason)
+    from pushmpc.plants import render
+
+    closed = []
+    original = render.Recorder.close
+
+    def counting_close(self: render.Recorder) -> None:
+        closed.append(self)
+        original(self)
+
+    monkeypatch.setattr(render.Recorder, "close", counting_close)
+    with pytest.raises(KeyError), MujocoPlant(RobotParams(), ObjectParams(), TS, render=True,
+                                              width=32, height=24) as q:
+        q.reset()
+        assert len(q.frames) == 1
+        raise KeyError("boom")
+    assert len(closed) == 1  # the renderer was freed on exit
+    q.close()
+    assert len(closed) == 1  # and not again
+    q.reset()  # a closed plant can be reset again: a new renderer
+    assert len(q.frames) == 1
+    q.close()
+    assert len(closed) == 2
+
+
+def test_generated_friction_tendons() -> None:
+    """4 support points × 16 tendons from far world anchors; per point the 16 frictionlosses sum
+    to μ_g (m g / 4) π/2 (so that the friction averaged over directions is μ_g m g / 4)."""
+    obj = ObjectParams(size=(0.4, 0.3), mass=3.0, mu_ground=0.4)
+    m = build_model(RobotParams(), obj)
+    assert m.ntendon == 64
+    site = mujoco.mjtObj.mjOBJ_SITE
+    world_sites = []
+    for i in range(4):
+        support = mujoco.mj_name2id(m, site, f"support{i}")
+        assert m.site_bodyid[support] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY,
+                                                            "package")
+        losses = []
+        for k in range(16):
+            t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"friction{i}_{k}")
+            assert t == 16 * i + k  # numbered point-major
+            assert m.tendon_num[t] == 2
+            adr = m.tendon_adr[t]
+            assert list(m.wrap_type[adr:adr + 2]) == [mujoco.mjtWrap.mjWRAP_SITE] * 2
+            anchor, end = m.wrap_objid[adr:adr + 2]
+            assert end == support
+            assert m.site_bodyid[anchor] == 0  # a world site
+            world_sites.append(anchor)
+            x, y, z = m.site_pos[anchor]
+            assert math.hypot(x, y) == pytest.approx(1000.0) and z == 0.0
+            # direction (k + i/4) · 180°/16
+            assert math.degrees(math.atan2(y, x)) == pytest.approx((k + i / 4) * 11.25)
+            losses.append(m.tendon_frictionloss[t])
+        # 0.4 · 3 kg · 9.81 m/s² / 4 = 2.943 N per point; × π/2 = 4.62285 N, 0.288928 N each.
+        assert sum(losses) == pytest.approx(4.62285, rel=1e-5)
+        np.testing.assert_allclose(losses, 0.288928, rtol=1e-5)
+    assert len(set(world_sites)) == 64
+    # Defaults (0.5 · 2 kg · 9.81 / 4 · π/32 = 0.240774 N per tendon, scene.xml's comment).
+    np.testing.assert_allclose(build_model(RobotParams(), ObjectParams()).tendon_frictionloss,
+                               0.240774, rtol=1e-5)
+
+
+def _geom(m: mujoco.MjModel, name: str) -> int:
+    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+
+def test_body_size_from_robot_params() -> None:
+    """The chassis box, caster and chassis inertia follow RobotParams.body_*."""
+    r = 0.0975  # wheel radius
+    m = build_model(RobotParams(), ObjectParams())
+    ch = _geom(m, "chassis")
+    # 455 mm long (front 0.2275 m, before the bumper plate at 0.23 m), 0.27 m between the
+    # wheels, 60 mm ... 237 mm above the floor.
+    np.testing.assert_allclose(m.geom_size[ch], (0.2275, 0.135, 0.0885), rtol=1e-12)
+    np.testing.assert_allclose(m.geom_pos[ch], (0.0, 0.0, 0.1485 - r), atol=1e-12)
+
+    m = build_model(RobotParams(body_length=0.6, body_width=0.5, body_height=0.3), ObjectParams())
+    ch = _geom(m, "chassis")
+    # Back at -0.3 m; the front stops 20 mm behind the bumper face: 0.25 - 0.02 = 0.23 m.
+    np.testing.assert_allclose(m.geom_size[ch], (0.265, 0.135, 0.12), rtol=1e-12)
+    np.testing.assert_allclose(m.geom_pos[ch], (-0.035, 0.0, 0.18 - r), atol=1e-12)
+    # The caster (radius 37.5 mm) sits at the back end: -0.3 + 0.0375.
+    assert m.geom_pos[_geom(m, "caster")][0] == pytest.approx(-0.2625)
+    # Chassis 9 kg - 2 × 0.45 kg wheels - 0.18 kg bumper = 7.92 kg, inertia of a
+    # 0.6 × 0.5 × 0.18 m box: 7.92/12 · (b² + c², a² + c², a² + b²).
+    base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "base")
+    np.testing.assert_allclose(m.body_inertia[base], (0.186384, 0.258984, 0.4026), rtol=1e-9)
+
+
+def test_xml_placeholders_are_the_defaults() -> None:
+    """The stand-alone pioneer3dx.xml/scene.xml values are those the defaults compile to."""
+    raw = mujoco.MjModel.from_xml_path(str(assets_dir() / "scene.xml"))
+    built = build_model(RobotParams(), ObjectParams())
+    assert raw.ntendon == 0  # the friction tendons are generated, not in the XML
+    for name in ("chassis", "top_plate", "bumper", "caster", "left_wheel", "right_wheel",
+                 "left_wheel_visual", "package_box"):
+        g_raw, g_built = _geom(raw, name), _geom(built, name)
+        np.testing.assert_allclose(raw.geom_size[g_raw], built.geom_size[g_built], atol=1e-9)
+        np.testing.assert_allclose(raw.geom_pos[g_raw], built.geom_pos[g_built], atol=1e-9)
+    np.testing.assert_allclose(raw.body_mass, built.body_mass, atol=1e-9)
+    np.testing.assert_allclose(raw.body_inertia, built.body_inertia, rtol=2e-3)
 
 
 def test_bit_identical_repeats() -> None:
-    """Same scenario and inputs: identical measurements, across plants and across resets."""
-    sc = _scenario()
+    """Same parameters and inputs: identical measurements, across plants and across resets."""
     cmds = [(0.2, 0.0)] * 5 + [(0.2, 0.1)] * 10 + [(0.1, -0.2)] * 5
 
     def run(p: MujocoPlant) -> np.ndarray:
-        meas = [p.reset(sc, [0.0, 0.0, 0.3], _touching(sc, (0.0, 0.0, 0.3)))]
-        meas += [p.step(v, w) for v, w in cmds]
+        meas = [p.reset()]
+        meas += [p.step(c) for c in cmds]
         return np.array([np.r_[m.t, m.robot_pose, m.robot_velocity, m.object_pose]
                          for m in meas])
 
-    a, b = MujocoPlant(), MujocoPlant()
+    def make() -> MujocoPlant:
+        return MujocoPlant(RobotParams(), ObjectParams(), TS, robot_pose=(0.0, 0.0, 0.3))
+
+    a, b = make(), make()
     first = run(a)
     assert (first == run(b)).all()
     assert (first == run(a)).all()
@@ -282,12 +428,13 @@ def test_render_frames_and_video(tmp_path) -> None:
         pytest.skip(reason)
     from pushmpc.plants.render import write_video
 
-    sc = _scenario()
-    p = MujocoPlant(render=True, width=320, height=240)
-    p.reset(sc, [0.0, 0.0, 0.3], _touching(sc, (0.0, 0.0, 0.3)))
-    for _ in range(3):
-        p.step(0.2, 0.1)
-    frames = p.frames
+    robot, obj = RobotParams(), ObjectParams()
+    with MujocoPlant(robot, obj, TS, render=True, width=320, height=240,
+                     robot_pose=(0.0, 0.0, 0.3)) as p:
+        p.reset()
+        for _ in range(3):
+            p.step((0.2, 0.1))
+        frames = p.frames
     assert len(frames) == 4  # t = 0 and one per control step
     for f in frames:
         assert f.shape == (240, 320, 3) and f.dtype == np.uint8
@@ -295,11 +442,10 @@ def test_render_frames_and_video(tmp_path) -> None:
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).sum() > 0  # the scene moved
     out = write_video(frames, tmp_path / "push.mp4", fps=10)
     assert out.exists() and out.stat().st_size > 0
-    p.close()
     # A fixed camera and a frame rate other than the control rate: 20 fps over 0.5 s.
-    q = MujocoPlant(render=True, width=160, height=120, fps=20, camera="overview")
-    q.reset(sc, [0.0, 0.0, 0.0], [0.4, 0.0, 0.0])
-    for _ in range(5):
-        q.step(0.2, 0.0)
-    assert len(q.frames) == 11
-    q.close()
+    with MujocoPlant(robot, obj, TS, render=True, width=160, height=120, fps=20,
+                     camera="overview", object_pose=(0.4, 0.0, 0.0)) as q:
+        q.reset()
+        for _ in range(5):
+            q.step((0.2, 0.0))
+        assert len(q.frames) == 11

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pushmpc.reference import PathReference, SpeedProfile
-from pushmpc.scenario import Segment
+from pushmpc.model.params import Segment
 
 D = 0.4
 

@@ -16,7 +16,6 @@ VALID_TOML = """
 name = "straight-then-left"
 plant = "mujoco"
 duration = 42.5
-seed = 7
 
 [robot]
 bumper_offset = 0.3
@@ -84,7 +83,7 @@ def test_load_valid_toml(tmp_path: Path) -> None:
     sc = load_scenario(p)
     assert sc.name == "straight-then-left"
     assert sc.plant == "mujoco"
-    assert sc.duration == 42.5 and sc.seed == 7
+    assert sc.duration == 42.5
     assert sc.robot.bumper_offset == 0.3 and sc.robot.max_speed == 0.8
     assert sc.object.size == (0.4, 0.25) and sc.object.mass == 3.5
     assert sc.object.mu_pusher == 0.0 and sc.object.pressure == "corners"
@@ -107,7 +106,7 @@ def test_load_valid_toml(tmp_path: Path) -> None:
 
 def test_defaults_from_minimal_scenario() -> None:
     sc = scenario_from_dict(_minimal())
-    assert sc.plant == "quasistatic" and sc.duration == 30.0 and sc.seed == 0
+    assert sc.plant == "quasistatic" and sc.duration == 30.0
     # Pioneer 3-DX defaults (RobotSpec docstring: datasheet and ARIA p3dx.p).
     assert sc.robot.wheel_radius == 0.0975 and sc.robot.max_speed == 1.2
     assert math.isclose(sc.robot.max_turn_rate, math.radians(300.0), rel_tol=1e-15)
@@ -144,10 +143,9 @@ def test_input_dict_not_mutated() -> None:
 
 def test_boundary_values_accepted() -> None:
     # Closed bounds are inclusive; mu_pusher = 0 (frictionless bumper) is allowed.
-    assert scenario_from_dict(_with("controller.horizon", 1)).controller.horizon == 1
+    assert scenario_from_dict(_with("controller.horizon", 2)).controller.horizon == 2
     assert scenario_from_dict(_with("controller.horizon", 500)).controller.horizon == 500
     assert scenario_from_dict(_with("object.mu_pusher", 0.0)).object.mu_pusher == 0.0
-    assert scenario_from_dict(_with("seed", 2**31 - 1)).seed == 2**31 - 1
 
 
 # --------------------------------------------------------------------------- errors
@@ -172,10 +170,9 @@ def test_unknown_key_in_section() -> None:
         ("object.mass", 0.0, "(0.0, 1000.0]"),
         ("object.mass", -1.0, "(0.0, 1000.0]"),
         ("object.mu_pusher", 3.5, "[0.0, 3.0]"),
-        ("controller.horizon", 0, "[1, 500]"),
+        ("controller.horizon", 1, "[2, 500]"),
         ("controller.Ts", 5.0, "[0.001, 2.0]"),
         ("duration", 0.0, "(0.0, 100000.0]"),
-        ("seed", -1, "[0, 2147483647]"),
         ("robot.max_speed", 11.0, "(0.0, 10.0]"),
     ],
 )
@@ -316,3 +313,72 @@ def test_error_from_file_names_field(tmp_path: Path) -> None:
 
 def test_scenario_error_is_value_error() -> None:
     assert issubclass(ScenarioError, ValueError)
+
+
+@pytest.mark.parametrize(("path", "value", "says"), [
+    ("controller.eps", 1e-6, "renamed to controller.qp_tol"),
+    ("seed", 3, "removed"),
+])
+def test_renamed_and_removed_keys_say_what_to_write(path: str, value, says: str) -> None:
+    msg = _error(_with(path, value))
+    assert msg.startswith(f"{path}:") and says in msg
+
+
+@pytest.mark.parametrize(("Ts", "timestep", "ok"), [
+    (0.1, 0.002, True), (0.1, 0.003, False), (0.05, 0.001, True), (0.1, 0.0015, False),
+])
+def test_mujoco_control_period_must_be_a_multiple_of_the_timestep(Ts, timestep, ok) -> None:
+    data = _with("controller.Ts", Ts)
+    data["plant"] = "mujoco"
+    data["mujoco"] = {"timestep": timestep}
+    if ok:
+        assert scenario_from_dict(data).mujoco.timestep == timestep
+    else:
+        msg = _error(data)
+        assert msg.startswith("mujoco.timestep:") and "whole multiple" in msg
+        # the quasi-static plant has no physics timestep: the same values are fine there
+        data["plant"] = "quasistatic"
+        assert scenario_from_dict(data).controller.Ts == Ts
+
+
+def test_sections_are_the_layers_parameter_classes() -> None:
+    """One source of truth: the scenario's sections are the model/control/plant dataclasses."""
+    from pushmpc.control.settings import MPCSettings
+    from pushmpc.model.params import ObjectParams, RobotParams
+    from pushmpc.plants.settings import MujocoSettings
+
+    sc = scenario_from_dict(_minimal())
+    assert type(sc.robot) is RobotParams and type(sc.object) is ObjectParams
+    assert type(sc.controller) is MPCSettings and type(sc.mujoco) is MujocoSettings
+    assert sc.robot == RobotParams() and sc.controller == MPCSettings()
+
+
+def test_lower_layers_never_import_the_scenario_layer() -> None:
+    """No module under model/, control/, plants/, planning/ or reference imports pushmpc.scenario,
+    the simulation driver or the experiments (checked on the source's import statements)."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1] / "src" / "pushmpc"
+    banned = ("pushmpc.scenario", "pushmpc.simulation", "pushmpc.experiments", "pushmpc.cli")
+    files = [root / "reference.py", root / "interfaces.py", root / "geometry.py"]
+    for sub in ("model", "control", "plants", "planning"):
+        files += sorted((root / sub).rglob("*.py"))
+    bad = []
+    for f in files:
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            bad += [f"{f.relative_to(root)}: {n}" for n in names if n.startswith(banned)]
+    assert not bad, bad
+    assert len(files) > 15
+
+
+def test_no_source_file_over_600_lines() -> None:
+    root = Path(__file__).resolve().parents[1] / "src" / "pushmpc"
+    long = {str(f.relative_to(root)): n for f in root.rglob("*.py")
+            if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
+    assert not long, long

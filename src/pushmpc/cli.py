@@ -11,12 +11,12 @@ import os
 import shutil
 import sys
 import tempfile
-import time
 from dataclasses import replace
 from pathlib import Path
 from typing import NoReturn
 
-from pushmpc.scenario import ScenarioError, load_scenario
+from pushmpc.control.settings import QP_SOLVERS
+from pushmpc.scenario import ScenarioError, check_scenario, load_scenario
 
 __all__ = ["main"]
 
@@ -28,26 +28,6 @@ class UsageError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, exit 2
         raise UsageError(message)
-
-
-def _progress(label: str):  # type: ignore[no-untyped-def]
-    start = time.perf_counter()
-    tty = sys.stderr.isatty()
-
-    def cb(k: int, n: int) -> None:
-        if not tty and k not in (1, n):
-            return
-        if tty and k % 10 and k != n:
-            return
-        width = 30
-        done = int(width * k / n)
-        el = time.perf_counter() - start
-        sys.stderr.write(f"\r{label} [{'#' * done}{'.' * (width - done)}] {k}/{n} {el:5.1f}s")
-        if k == n:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return cb
 
 
 def _prepare_out(out: Path) -> Path:
@@ -75,21 +55,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         sc = replace(sc, plant=args.plant)
     if args.no_constraint:
         sc = replace(sc, controller=replace(sc.controller, pushing_constraint=False))
+    check_scenario(sc)
     if args.video and sc.plant != "mujoco":
         raise UsageError("--video needs the MuJoCo plant (--plant mujoco)")
     out = Path(args.out) if args.out else Path("runs") / sc.name
     from pushmpc.experiments.io import write_run
-    from pushmpc.experiments.runner import run_closed_loop
-    from pushmpc.plants.base import make_plant
+    from pushmpc.simulation import make_plant, simulate
 
-    if sc.task.goal is not None:
-        return _run_manipulation(sc, out, args.video)
     tmp = _prepare_out(out)
     try:
-        plant = make_plant(sc.plant, video=args.video)
-        t0 = time.perf_counter()
-        try:
-            res = run_closed_loop(sc, plant, progress=_progress(f"{sc.name} ({sc.plant})"))
+        with make_plant(sc, render=True) if args.video else make_plant(sc) as plant:
+            res = simulate(sc, plant=plant, progress=True)
             extra = {}
             if args.video:
                 from pushmpc.plants.render import write_video
@@ -97,69 +73,18 @@ def cmd_run(args: argparse.Namespace) -> int:
                 frames = plant.frames  # type: ignore[attr-defined]
                 path = write_video(frames, tmp / "run.mp4", fps=1.0 / sc.controller.Ts)
                 extra["video"] = path.name
-        finally:
-            plant.close()
-        wall = time.perf_counter() - t0
-        write_run(res, tmp, {"wall_time_s": wall, **extra})
+        write_run(res, tmp, extra)
         _commit_out(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     s = res.summary
-    print(f"{sc.name}: final position error {s['final_position_error_m']:.4f} m, "
+    head = (f"{sc.name}: {s['pushes']} pushes, " if res.task is not None else f"{sc.name}: ")
+    print(f"{head}final position error {s['final_position_error_m']:.4f} m, "
           f"orientation {s['final_orientation_error_deg']:.2f} deg, max lateral slip "
           f"{s['max_lateral_slip_m']:.4f} m, QP failures {s['qp_failures']}, step time median "
           f"{s['step_time_ms']['median']:.2f} ms / p99 {s['step_time_ms']['p99']:.2f} ms "
-          f"({wall:.1f} s wall) -> {out}")
-    return 0
-
-
-def _run_manipulation(sc, out: Path, video: bool) -> int:  # type: ignore[no-untyped-def]
-    """``pushmpc run`` of a scenario with ``task.goal``: plan pushes, reposition, push."""
-    from pushmpc.experiments.manipulation import run_complete_manipulation, write_manipulation_csv
-    from pushmpc.plants.base import make_plant
-    from pushmpc.viz import plot_manipulation
-
-    tmp = _prepare_out(out)
-    try:
-        plant = make_plant(sc.plant, video=video)
-        t0 = time.perf_counter()
-        last = [-1.0]
-
-        def progress(t: float, phase: str) -> None:
-            if t - last[0] >= 5.0:
-                last[0] = t
-                sys.stderr.write(f"\r{sc.name} ({sc.plant}) t = {t:6.1f} s  {phase:<12}")
-                sys.stderr.flush()
-
-        try:
-            res = run_complete_manipulation(sc, plant, start=sc.task.start, goal=sc.task.goal,
-                                            progress=progress)
-            sys.stderr.write("\n")
-            summary = {"scenario": sc.name, "plant": sc.plant, **res.summary()}
-            if video:
-                from pushmpc.plants.render import write_video
-
-                path = write_video(plant.frames, tmp / "run.mp4",  # type: ignore[attr-defined]
-                                   fps=1.0 / sc.controller.Ts)
-                summary["video"] = path.name
-        finally:
-            plant.close()
-        summary["wall_time_s"] = time.perf_counter() - t0
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        write_manipulation_csv(res.log, tmp / "log.csv")
-        plot_manipulation(res.log, tmp / "paths.png", sc.object.size, res.goal, start=res.start,
-                          title=f"{sc.name}: final error "
-                                f"{res.final_position_error_m * 1e3:.1f} mm, "
-                                f"{res.final_orientation_error_deg:.2f}°")
-        _commit_out(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    print(f"{sc.name}: {res.pushes} pushes, final position error "
-          f"{res.final_position_error_m:.4f} m, orientation "
-          f"{res.final_orientation_error_deg:.2f} deg, {res.duration_s:.1f} s simulated "
-          f"({summary['wall_time_s']:.1f} s wall) -> {out}")
+          f"({res.wall_time_s:.1f} s wall) -> {out}")
     return 0
 
 
@@ -211,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("bench", help="controller step time per horizon")
     b.add_argument("--horizons", default="5,10,20,40,80")
-    b.add_argument("--solver", choices=("piqp", "osqp", "clarabel"), default="piqp")
+    b.add_argument("--solver", choices=QP_SOLVERS, default="piqp")
     b.add_argument("--steps", type=int, default=200, help="timed steps per horizon")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)

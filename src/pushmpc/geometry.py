@@ -7,7 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.model.robot import wrap_angle
 
-__all__ = ["box_corners", "bumper_gap", "relative_pose", "world_from_robot"]
+__all__ = ["box_corners", "bumper_gap", "pose_ahead", "relative_pose", "world_from_robot"]
 
 
 def relative_pose(robot_pose: ArrayLike, object_pose: ArrayLike) -> NDArray[np.float64]:
@@ -76,3 +76,12 @@ def bumper_gap(
     if not xs:
         return float("inf"), 0.0
     return float(min(xs) - bumper_offset), float(max(ys) - min(ys))
+
+
+def pose_ahead(robot_pose: ArrayLike, distance: float, lateral: float = 0.0) -> NDArray[np.float64]:
+    """The pose ``distance`` ahead of ``robot_pose`` along its heading and ``lateral`` to its left,
+    with the robot's heading: where the centre of a box touching the bumper sits when
+    ``distance = bumper_offset + length/2``."""
+    r = np.asarray(robot_pose, dtype=float).reshape(3)
+    c, s = np.cos(r[2]), np.sin(r[2])
+    return np.array([r[0] + distance * c - lateral * s, r[1] + distance * s + lateral * c, r[2]])

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pushmpc.scenario import Scenario, Segment
+from pushmpc.model.params import Segment
 
-__all__ = ["PathReference", "SpeedProfile", "reference_from_scenario"]
+__all__ = ["PathReference", "SpeedProfile"]
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,10 @@ class PathReference:
     ``start`` is the object's pose ``(x, y, θ)`` at t = 0; ``d`` the axle-to-object-centre
     distance [m]. All sampling methods are vectorised over ``t``.
     """
+
+    alpha: float = 0.0
+    """Push direction relative to the object's heading [rad]: the object's reference heading is
+    the robot's minus ``alpha`` (0: pushed on its rear face)."""
 
     def __init__(
         self,
@@ -178,8 +182,3 @@ class PathReference:
         k = np.abs(self._kappa).max(initial=0.0)
         return math.inf if k == 0 else 1.0 / k
 
-
-def reference_from_scenario(sc: Scenario) -> PathReference:
-    """The reference of a scenario's task, for a face-centred push on the object's rear face."""
-    d = sc.robot.bumper_offset + 0.5 * sc.object.size[0]
-    return PathReference(sc.task.segments, sc.task.speed, sc.task.ramp_time, sc.task.start, d)

@@ -14,15 +14,21 @@ from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
+from pushmpc._schema import param as _f
+from pushmpc.control.settings import MPCSettings
+from pushmpc.model.params import ObjectParams, RobotParams, Segment
+from pushmpc.plants.settings import MujocoSettings
+
 __all__ = [
-    "ControllerSpec",
-    "MujocoSpec",
-    "ObjectSpec",
-    "RobotSpec",
+    "MPCSettings",
+    "MujocoSettings",
+    "ObjectParams",
+    "RobotParams",
     "Scenario",
     "ScenarioError",
     "Segment",
     "TaskSpec",
+    "check_scenario",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -32,66 +38,11 @@ class ScenarioError(ValueError):
     """A scenario value is missing, unknown or out of range; the message names the field."""
 
 
-def _f(default: Any = MISSING, doc: str = "", *, lo: float | None = None, hi: float | None = None,
-       lo_open: bool = False, choices: tuple[str, ...] | None = None, n: int | None = None,
-       factory: Any = MISSING) -> Any:
-    meta = {"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "n": n}
-    if factory is not MISSING:
-        return field(default_factory=factory, metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """The pushing robot. Defaults: a Pioneer 3-DX (Adept MobileRobots datasheet: 455 × 381 mm,
-    9 kg, wheel diameter 195 mm, 1.2 m/s, 300 °/s) with a flat front bumper; acceleration limits
-    are ARIA's defaults for the P3-DX (TransAccel = TransDecel = 300 mm/s², RotAccel = RotDecel =
-    100 °/s², robot parameter file ``p3dx.p``)."""
-
-    bumper_offset: float = _f(0.25, "distance from the wheel axle to the bumper face [m]", lo=0.0,
-                              lo_open=True, hi=2.0)
-    bumper_width: float = _f(0.40, "width of the flat bumper [m]", lo=0.0, lo_open=True, hi=3.0)
-    wheel_radius: float = _f(0.0975, "drive wheel radius [m]", lo=0.0, lo_open=True, hi=1.0)
-    wheel_separation: float = _f(0.33, "distance between the drive wheels [m]", lo=0.0,
-                                 lo_open=True, hi=3.0)
-    mass: float = _f(9.0, "robot mass [kg]", lo=0.0, lo_open=True, hi=1000.0)
-    max_speed: float = _f(1.2, "|v| limit [m/s]", lo=0.0, lo_open=True, hi=10.0)
-    max_turn_rate: float = _f(math.radians(300.0), "|ω| limit [rad/s]", lo=0.0, lo_open=True,
-                              hi=50.0)
-    max_accel: float = _f(0.3, "|a| limit [m/s²]", lo=0.0, lo_open=True, hi=20.0)
-    max_ang_accel: float = _f(math.radians(100.0), "|ε| limit [rad/s²]", lo=0.0, lo_open=True,
-                              hi=100.0)
-    max_jerk: float = _f(1.5, "|Δa|/Ts limit used by the controller's rate bounds [m/s³]",
-                         lo=0.0, lo_open=True, hi=1000.0)
-    max_ang_jerk: float = _f(9.0, "|Δε|/Ts limit used by the controller's rate bounds [rad/s³]",
-                             lo=0.0, lo_open=True, hi=1000.0)
-
-
-@dataclass(frozen=True)
-class ObjectSpec:
-    """The pushed package: a box, ``size = [length, width]`` with length along the pushing
-    direction (x of the robot when pushed on its rear face)."""
-
-    size: tuple[float, float] = _f((0.3, 0.3), "[length, width] of the box footprint [m]",
-                                   lo=0.01, hi=5.0, n=2)
-    height: float = _f(0.2, "box height [m] (MuJoCo plant)", lo=0.005, hi=5.0)
-    mass: float = _f(2.0, "mass [kg]", lo=0.0, lo_open=True, hi=1000.0)
-    mu_ground: float = _f(0.5, "package–floor friction coefficient", lo=0.0, lo_open=True, hi=3.0)
-    mu_pusher: float = _f(0.3, "bumper–package friction coefficient", lo=0.0, hi=3.0)
-    pressure: str = _f("uniform", "support pressure distribution",
-                       choices=("uniform", "corners"))
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One piece of the object's reference path. ``line``: straight, ``length`` [m]. ``arc``: the
-    object's centre moves on a circle of ``radius`` [m] through ``angle_deg`` (positive = left
-    turn, negative = right turn)."""
-
-    kind: str = _f(MISSING, "segment kind", choices=("line", "arc"))
-    length: float = _f(0.0, "line length [m]", lo=0.0, hi=1000.0)
-    radius: float = _f(0.0, "arc radius of the object's centre path [m]", lo=0.0, hi=1000.0)
-    angle_deg: float = _f(0.0, "arc angle [deg], sign = turn direction", lo=-360.0, hi=360.0)
+#: Keys that were renamed or removed, with what to write instead.
+_RENAMED = {
+    "controller.eps": "renamed to controller.qp_tol (the QP solver tolerance)",
+    "seed": "removed: nothing in a run is random, so it seeded nothing",
+}
 
 
 @dataclass(frozen=True)
@@ -118,63 +69,25 @@ class TaskSpec:
 
 
 @dataclass(frozen=True)
-class ControllerSpec:
-    """LTV-MPC settings; the weights default to the paper's gains."""
-
-    horizon: int = _f(20, "prediction horizon p [steps]", lo=1, hi=500)
-    Ts: float = _f(0.1, "control period [s]", lo=0.001, hi=2.0)
-    pushing_constraint: bool = _f(True, "enforce the pushing (friction-cone) constraint")
-    solver: str = _f("piqp", "QP solver backend", choices=("piqp", "osqp", "clarabel"))
-    Q: tuple[float, float, float, float, float] = _f((15.0, 20.0, 5.0, 1.0, 1.0),
-                                                     "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
-    terminal_scale: float = _f(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)
-    R_u: tuple[float, float, float, float, float, float] = _f(
-        (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3), "input weights diag(R_u) on (a, ε, f_c)", lo=0.0,
-        hi=1e8, n=6)
-    R_du: tuple[float, float] = _f((0.1, 0.1), "rate weights diag(R_Δu) on (Δa, Δε)", lo=0.0,
-                                   hi=1e8, n=2)
-    slack_weight: float = _f(1e4, "L1 penalty on the pushing slacks", lo=0.0,
-                             lo_open=True, hi=1e12)
-    eps: float = _f(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
-    object_feedback: bool = _f(False, "steer the measured object (not the robot) onto the "
-                               "reference (our extension; the paper tracks the robot)")
-    max_iter: int = _f(4000, "QP solver iteration limit", lo=10, hi=10**6)
-
-
-@dataclass(frozen=True)
-class MujocoSpec:
-    """MuJoCo plant settings."""
-
-    timestep: float = _f(0.002, "physics timestep [s]", lo=1e-5, hi=0.05)
-    iterations: int = _f(50, "constraint solver iterations", lo=1, hi=10000)
-    noslip_iterations: int = _f(10, "no-slip solver iterations", lo=0, hi=10000)
-    wheel_kv: float = _f(20.0, "wheel velocity-servo gain [N·m·s/rad]", lo=0.0, lo_open=True,
-                         hi=1e6)
-    wheel_torque: float = _f(20.0, "wheel motor torque limit [N·m]", lo=0.0, lo_open=True,
-                             hi=1e6)
-
-
-@dataclass(frozen=True)
 class Scenario:
     """A complete run description (``pushmpc run SCENARIO.toml``)."""
 
     name: str = _f("scenario", "name used in outputs")
     plant: str = _f("quasistatic", "physics plant", choices=("quasistatic", "mujoco"))
     duration: float = _f(30.0, "simulated time [s]", lo=0.0, lo_open=True, hi=1e5)
-    seed: int = _f(0, "random seed (reproducible runs)", lo=0, hi=2**31 - 1)
-    robot: RobotSpec = field(default_factory=RobotSpec)
-    object: ObjectSpec = field(default_factory=ObjectSpec)
+    robot: RobotParams = field(default_factory=RobotParams)
+    object: ObjectParams = field(default_factory=ObjectParams)
     task: TaskSpec = field(default_factory=TaskSpec)
-    controller: ControllerSpec = field(default_factory=ControllerSpec)
-    mujoco: MujocoSpec = field(default_factory=MujocoSpec)
+    controller: MPCSettings = field(default_factory=MPCSettings)
+    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
         return replace(self, **changes)
 
 
-_SECTIONS = {"robot": RobotSpec, "object": ObjectSpec, "task": TaskSpec,
-             "controller": ControllerSpec, "mujoco": MujocoSpec}
+_SECTIONS = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
+             "controller": MPCSettings, "mujoco": MujocoSettings}
 
 
 def _range_text(meta: dict[str, Any]) -> str:
@@ -207,6 +120,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
     known = {f.name: f for f in fields(cls)}
     hints = get_type_hints(cls)
     for key in data:
+        full_key = f"{prefix}.{key}" if prefix else str(key)
+        if key not in known and full_key in _RENAMED:
+            raise ScenarioError(f"{full_key}: {_RENAMED[full_key]}")
         if key not in known:
             raise ScenarioError(
                 f"{prefix + '.' if prefix else ''}{key}: unknown key; allowed: "
@@ -256,7 +172,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
     return cls(**kwargs)
 
 
-def _check_semantics(sc: Scenario) -> None:
+def check_scenario(sc: Scenario) -> None:
+    """Checks across fields (raises :class:`ScenarioError` naming the field); run on load, and
+    again after command-line overrides."""
     for i, seg in enumerate(sc.task.segments):
         where = f"task.segments[{i}]"
         if seg.kind == "line":
@@ -276,6 +194,12 @@ def _check_semantics(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}.angle_deg: must be non-zero")
     if sc.object.size[1] <= 0 or sc.object.size[0] <= 0:
         raise ScenarioError("object.size: both sides must be > 0")
+    if sc.plant == "mujoco":
+        ratio = sc.controller.Ts / sc.mujoco.timestep
+        if round(ratio) < 1 or abs(round(ratio) - ratio) > 1e-6 * ratio:
+            raise ScenarioError(
+                f"mujoco.timestep: the control period controller.Ts = {sc.controller.Ts} s must "
+                f"be a whole multiple of it (got {sc.mujoco.timestep} s)")
 
 
 def scenario_from_dict(data: dict[str, Any]) -> Scenario:
@@ -295,7 +219,7 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
                             "or task.goal for an automatic multi-push plan")
     data["task"] = task
     sc = _build(Scenario, data, "")
-    _check_semantics(sc)
+    check_scenario(sc)
     return sc
 
 

@@ -10,11 +10,17 @@
   y left, z up), the point whose pose (x, y, theta) the controller tracks.  At rest the axle is
   one wheel radius above the floor.
 
-  The values written here are those of pushmpc.scenario.RobotSpec's defaults (wheel radius
-  0.0975 m, wheel separation 0.33 m, mass 9 kg, bumper face 0.25 m ahead of the axle, bumper
-  0.40 m wide) and of MujocoSpec (wheel servo gain 20 N m s/rad, torque limit 20 N m).
-  pushmpc.plants.mujoco_plant overwrites them from the scenario at load time through
-  mujoco.MjSpec, so this file stays a valid stand-alone model.
+  The numbers written here are placeholders, equal to the defaults of
+  pushmpc.model.params.RobotParams (body 0.455 m long, 0.381 m wide and 0.237 m high, wheel
+  radius 0.0975 m, wheel separation 0.33 m, mass 9 kg, bumper face 0.25 m ahead of the axle,
+  bumper 0.40 m wide) and of pushmpc.plants.settings.MujocoSettings (wheel servo gain
+  20 N m s/rad, torque limit 20 N m).  pushmpc.plants.mujoco_plant overwrites them all from
+  those parameters at load time through mujoco.MjSpec: the chassis box, top plate, caster and
+  inertia from RobotParams.body_length / body_width / body_height, and the modelling constants
+  that the datasheet does not give (chassis width between the wheels 0.27 m, ground clearance,
+  caster and tyre sizes, bumper thickness and height, mass split, centre of mass) from the
+  module constants of mujoco_plant.py, so edit those, not this file.  This file stays a valid
+  stand-alone model.
 
   Collision groups (contype / conaffinity bits):
     bit 0 (1): floor contacts.  The floor has contype 1; wheels and caster have conaffinity 1.
@@ -52,8 +58,11 @@
       <!-- chassis + caster: 0.88 of 9 kg; box inertia of 0.455 x 0.381 x 0.18 m -->
       <inertial pos="-0.04 0 0.0525" mass="7.92" diaginertia="0.11714 0.15801 0.23242"/>
 
-      <!-- Chassis, 455 x 381 x 237 mm overall (datasheet); the box spans 60 mm to 237 mm above
-           the floor and 0.27 m in width between the wheels.  It collides with the package only. -->
+      <!-- Chassis, 455 x 381 x 237 mm overall (datasheet, RobotParams.body_*); the box spans
+           60 mm to body_height above the floor, body_length along x (its front cut back to
+           20 mm behind the bumper face when that is nearer) and 0.27 m in width between the
+           wheels.  It collides with the package only.  The top plate is 27.5 mm shorter than
+           the body at each end (visual only). -->
       <geom name="chassis" type="box" size="0.2275 0.135 0.0885" pos="0 0 0.051"
             contype="2" conaffinity="0" group="2" rgba="0.75 0.1 0.1 1" mass="0"/>
       <geom name="top_plate" class="p3dx_visual" type="box" size="0.2 0.13 0.004"
@@ -73,7 +82,8 @@
       </body>
 
       <!-- Rear caster: frictionless single-point contact (condim 1) with priority, so that the
-           floor's friction does not apply to it. -->
+           floor's friction does not apply to it; it touches the body's back end
+           (x = -body_length/2 + radius). -->
       <geom name="caster" type="sphere" size="0.0375" pos="-0.19 0 -0.06"
             contype="0" conaffinity="1" condim="1" priority="1" friction="0 0 0"
             group="2" rgba="0.1 0.1 0.1 1" mass="0"/>
@@ -99,9 +109,9 @@
   <actuator>
     <!-- Wheel speed servos, a PI controller per wheel like the P3-DX's motor controller: the
          control of both actuators of a wheel is its target angular velocity [rad/s].
-         "*_wheel": proportional part, torque kv (target - speed), kv = MujocoSpec.wheel_kv;
+         "*_wheel": proportional part, torque kv (target - speed), kv = MujocoSettings.wheel_kv;
          "*_wheel_int": integral part, torque ki (integral of target - wheel angle).  The sum is
-         limited to +-MujocoSpec.wheel_torque by the joints' actuatorfrcrange. -->
+         limited to +-MujocoSettings.wheel_torque by the joints' actuatorfrcrange. -->
     <velocity name="left_wheel" joint="left_wheel" kv="20"/>
     <velocity name="right_wheel" joint="right_wheel" kv="20"/>
     <intvelocity name="left_wheel_int" joint="left_wheel" kp="400" kv="0" actrange="-1e9 1e9"/>

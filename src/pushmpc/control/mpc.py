@@ -9,9 +9,14 @@ Per control step ``k`` (paper, Algorithm 1):
 3. **linearize**: ``A(ẽ, v)`` analytically, then exact ZOH (Van Loan) at every horizon step; the
    affine term ``c_i = ẽ_{i+1} − A_i ẽ_i − B_i ũ_i`` makes the LTV model exact along the
    prediction (the paper's ``B_v v`` term is contained in it);
-4. **QP**: the sparse QP below, built once, updated in place, solved with PIQP (default) or
-   OSQP;
-5. ``(v, ω) ← (v, ω) + T_s u[k]``.
+4. **QP**: the sparse QP below, built once, updated in place, solved with PIQP (default),
+   Clarabel or OSQP;
+5. ``(v, ω) ← (v, ω) + T_s u[k]``, the command sent at ``t_{k+1}``
+   (:mod:`pushmpc.interfaces` states the timing exactly).
+
+Use: ``step = ctrl.step(measurement)`` returns a :class:`~pushmpc.interfaces.ControlStep`:
+``step.command`` to send now, ``step.status`` (an enum with ``.ok``), ``step.plan`` (predicted
+errors, inputs and contact forces as arrays), iterations and timings.
 
 Decision variables per horizon step ``i = 0 … p−1`` (sparse, "simultaneous" form):
 ``u_i = (a, ε)``, ``f_i = (f_1R, f_1L, f_2R, f_2L) ≥ 0`` (paper's z), the predicted error
@@ -34,7 +39,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -42,86 +46,34 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
+from pushmpc.control.settings import MPCSettings
 from pushmpc.control.solvers import QPData, make_backend
 from pushmpc.geometry import relative_pose
+from pushmpc.interfaces import ControlStep, Measurement, Plan, Status
 from pushmpc.model.contact import rectangle_grasp_matrix
 from pushmpc.model.discretize import discretize
 from pushmpc.model.limit_surface import LimitSurface
+from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import B_U, error_jacobians, tracking_error
-from pushmpc.scenario import Scenario
 
-__all__ = ["LTVMPC", "MPCSettings", "RobotReference", "StepInfo"]
+__all__ = ["LTVMPC", "MPCSettings", "RobotReference"]
 
 
 @runtime_checkable
 class RobotReference(Protocol):
-    """What the controller needs of a reference: ``robot(t) -> (ξ_d, v)``, vectorised over t,
-    and ``d``, the axle-to-object-centre distance used by ``object_feedback``."""
+    """What the controller needs of a reference: ``robot(t) -> (ξ_d, v)``, vectorised over t;
+    ``d``, the axle-to-object-centre distance (0: no object is pushed), and ``alpha``, the push
+    direction relative to the object's heading, so that the object's reference is ``d`` ahead
+    of the robot's with heading ``θ_d − alpha``."""
 
     d: float
+    alpha: float
 
     def robot(self, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
+
 NX, NU, NF, NS = 5, 2, 4, 3
 NSL = 2  # slacked pushing rows per stage (forward and turn components)
-
-
-@dataclass(frozen=True)
-class MPCSettings:
-    """Numerical settings of :class:`LTVMPC` (see :class:`pushmpc.scenario.ControllerSpec`)."""
-
-    horizon: int = 20
-    Ts: float = 0.1
-    pushing_constraint: bool = True
-    Q: tuple[float, ...] = (15.0, 20.0, 5.0, 1.0, 1.0)
-    terminal_scale: float = 50.0
-    R_u: tuple[float, ...] = (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3)
-    R_du: tuple[float, ...] = (0.1, 0.1)
-    slack_weight: float = 1e4
-    eps: float = 1e-6
-    max_iter: int = 4000
-    solver: str = "piqp"
-    object_feedback: bool = False
-    a_max: float = 0.3
-    eps_max: float = math.radians(100.0)
-    da_max: float = 0.15
-    deps_max: float = 0.9
-    v_max: float = 1.2
-    w_max: float = math.radians(300.0)
-
-    @classmethod
-    def from_scenario(cls, sc: Scenario) -> MPCSettings:
-        c, r = sc.controller, sc.robot
-        return cls(
-            horizon=c.horizon, Ts=c.Ts, pushing_constraint=c.pushing_constraint, Q=c.Q,
-            terminal_scale=c.terminal_scale, R_u=c.R_u, R_du=c.R_du,
-            slack_weight=c.slack_weight, eps=c.eps, max_iter=c.max_iter, solver=c.solver,
-            object_feedback=c.object_feedback,
-            a_max=r.max_accel,
-            eps_max=r.max_ang_accel, da_max=r.max_jerk * c.Ts, deps_max=r.max_ang_jerk * c.Ts,
-            v_max=r.max_speed, w_max=r.max_turn_rate,
-        )
-
-
-@dataclass(frozen=True)
-class StepInfo:
-    """What one controller step did (logged every step)."""
-
-    status: str
-    """Solver status ("solved", …) or the fallback used ("fallback-shift", "fallback-brake")."""
-    iterations: int
-    push_slack: float
-    """Σ |s⁺ − s⁻| over the horizon: violation of the pushing equality [m/s, rad/s]."""
-    solve_time: float
-    """Wall time of the QP update + solve [s]."""
-    step_time: float
-    """Wall time of the whole step: predict, linearize, discretize, update, solve [s]."""
-    a: float
-    eps: float
-    forces: tuple[float, float, float, float]
-    """First-step contact forces f_c in units of the sliding force f_max (dimensionless)."""
-    error: NDArray[np.float64]
-    """The error e[k] the step started from (paper eq. (errordef))."""
 
 
 def _rk4_rollout(
@@ -129,10 +81,10 @@ def _rk4_rollout(
 ) -> NDArray[np.float64]:
     """Integrate paper eq. (emodel) with RK4, one step per Ts; ``V`` holds v at half-steps.
 
-    Scalar code on plain floats because it runs sequentially on 5-vectors: 33 µs at p = 20
-    against 3.3 ms for the same RK4 on NumPy arrays through ``error_dynamics`` (identical
-    results); it is the same f as :func:`pushmpc.model.robot.error_dynamics` (tested against
-    a fine ``solve_ivp`` integration of it).
+    Scalar code on plain floats because it runs sequentially on 5-vectors (NumPy's per-call
+    overhead dominates on arrays this small); it is the same f as
+    :func:`pushmpc.model.robot.error_dynamics` (tested against a fine ``solve_ivp`` integration
+    of it).
     """
     p = U.shape[0]
     out = np.empty((p + 1, NX))
@@ -187,56 +139,66 @@ def _rk4_rollout(
 class LTVMPC:
     """LTV-MPC for pushing (paper, Section "MPC Controller Formulation" and Algorithm 1).
 
-    ``reference`` gives ξ_d(t) and v(t); ``limit_surface``, ``object_size``, ``mu_pusher``,
-    ``bumper_width`` define the pushing constraint; ``v_nom`` scales the contact forces (f_c = 1 is
-    the sliding force at ``v_nom``).
+    ``reference`` gives ξ_d(t) and v(t); ``robot`` the bumper and the input limits
+    (``max_accel``, ``max_ang_accel``; rate limits ``max_jerk·T_s``, ``max_ang_jerk·T_s``;
+    commands clamped to ``max_speed``, ``max_turn_rate``); ``limit_surface``, ``object_size``
+    (depth along the push, width) and ``mu_pusher`` define the pushing constraint; ``v_nom``
+    scales the contact forces (f_c = 1 is the sliding force at ``v_nom``).
+    :meth:`for_object` builds one from :class:`~pushmpc.model.params.ObjectParams`.
     """
 
     def __init__(
         self,
         settings: MPCSettings,
+        robot: RobotParams,
         reference: RobotReference,
         limit_surface: LimitSurface,
         object_size: tuple[float, float],
         mu_pusher: float,
-        bumper_width: float,
         v_nom: float,
     ) -> None:
-        self.s = settings
+        if not v_nom > 0.0:
+            raise ValueError(f"v_nom must be > 0, got {v_nom!r}")
+        self.settings = settings
+        self.robot = robot
         self._ref = reference
-        self.ls = limit_surface
+        self.limit_surface = limit_surface
         self.object_size = (float(object_size[0]), float(object_size[1]))
-        self.mu = float(mu_pusher)
-        self.bumper_width = float(bumper_width)
-        self.Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
-        self.p = settings.horizon
-        self.c = bool(settings.pushing_constraint)
+        self.mu_pusher = float(mu_pusher)
+        self.bumper_width = float(robot.bumper_width)
+        self.horizon = int(settings.horizon)
+        self.pushing_constraint = bool(settings.pushing_constraint)
+        Ts = settings.Ts
+        self._u_max = np.array([robot.max_accel, robot.max_ang_accel])
+        self._du_max = np.array([robot.max_jerk * Ts, robot.max_ang_jerk * Ts])
+        self._Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
         self._cache_n = 0
         self._cache_xi = self._cache_v = np.empty((0, NX))
         self._build()
         self.reset()
 
     @classmethod
-    def from_scenario(cls, sc: Scenario, reference: RobotReference) -> LTVMPC:
-        o = sc.object
-        ls = LimitSurface.for_support(o.size[0], o.size[1], o.mass, o.mu_ground, o.pressure)
-        return cls(MPCSettings.from_scenario(sc), reference, ls, o.size, o.mu_pusher,
-                   sc.robot.bumper_width, sc.task.speed)
+    def for_object(cls, settings: MPCSettings, robot: RobotParams, obj: ObjectParams,
+                   reference: RobotReference, v_nom: float) -> LTVMPC:
+        """The controller for pushing ``obj`` on its rear face (size ``(length, width)``)."""
+        ls = LimitSurface.for_support(obj.size[0], obj.size[1], obj.mass, obj.mu_ground,
+                                      obj.pressure)
+        return cls(settings, robot, reference, ls, obj.size, obj.mu_pusher, v_nom)
 
     # ------------------------------------------------------------------ layout
     def _build(self) -> None:
-        p, c = self.p, self.c
-        s = self.s
+        p, c = self.horizon, self.pushing_constraint
+        s = self.settings
         nf, ns = (NF, NSL) if c else (0, 0)
         stage = NU + nf + 2 * ns + NX
-        self.stage = stage
-        self.iu = np.arange(p)[:, None] * stage + np.arange(NU)
-        self.if_ = np.arange(p)[:, None] * stage + NU + np.arange(nf)
-        self.isp = np.arange(p)[:, None] * stage + NU + nf + np.arange(ns)
-        self.ism = np.arange(p)[:, None] * stage + NU + nf + ns + np.arange(ns)
-        self.ie = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + np.arange(NX)
+        self._stage = stage
+        self._iu = np.arange(p)[:, None] * stage + np.arange(NU)
+        self._if = np.arange(p)[:, None] * stage + NU + np.arange(nf)
+        self._isp = np.arange(p)[:, None] * stage + NU + nf + np.arange(ns)
+        self._ism = np.arange(p)[:, None] * stage + NU + nf + ns + np.arange(ns)
+        self._ie = np.arange(p)[:, None] * stage + NU + nf + 2 * ns + np.arange(NX)
         n = p * stage
-        self.n = n
+        self._n = n
 
         # ---- cost
         Q = np.diag(s.Q)
@@ -245,87 +207,87 @@ class LTVMPC:
         Rdu = np.diag(s.R_du)
         Pm = sp.lil_matrix((n, n))
         for i in range(p):
-            ie = self.ie[i]
+            ie = self._ie[i]
             Pm[np.ix_(ie, ie)] = 2.0 * (P if i == p - 1 else Q)
-            iu = self.iu[i]
+            iu = self._iu[i]
             Pm[np.ix_(iu, iu)] = 2.0 * np.diag(Ru[:NU]) + 2.0 * Rdu * (2.0 if i < p - 1 else 1.0)
             if i > 0:
-                Pm[np.ix_(iu, self.iu[i - 1])] = -2.0 * Rdu
-                Pm[np.ix_(self.iu[i - 1], iu)] = -2.0 * Rdu
+                Pm[np.ix_(iu, self._iu[i - 1])] = -2.0 * Rdu
+                Pm[np.ix_(self._iu[i - 1], iu)] = -2.0 * Rdu
             if c:
-                Pm[np.ix_(self.if_[i], self.if_[i])] = 2.0 * np.diag(Ru[NU:NU + NF])
-        self.Rdu = Rdu
-        self.P = sp.triu(Pm.tocsc(), format="csc")
+                Pm[np.ix_(self._if[i], self._if[i])] = 2.0 * np.diag(Ru[NU:NU + NF])
+        self._Rdu = Rdu
+        P_upper = sp.triu(Pm.tocsc(), format="csc")
         q = np.zeros(n)
         if c:
-            q[self.isp.ravel()] = s.slack_weight
-            q[self.ism.ravel()] = s.slack_weight
-        self.q0 = q
+            q[self._isp.ravel()] = s.slack_weight
+            q[self._ism.ravel()] = s.slack_weight
+        self._q0 = q
 
         # ---- equality constraints: dynamics, pushing
         rows = 0
-        self.r_dyn = rows + np.arange(p * NX).reshape(p, NX)
+        self._r_dyn = rows + np.arange(p * NX).reshape(p, NX)
         rows += p * NX
         if c:
-            self.r_push = rows + np.arange(p * NS).reshape(p, NS)
+            self._r_push = rows + np.arange(p * NS).reshape(p, NS)
             rows += p * NS
         meq = rows
         B = SparseBlocks(meq, n)
         I5, I2 = np.eye(NX), np.eye(NU)
         for i in range(p):
-            B.add(self.r_dyn[i, 0], self.ie[i, 0], I5)
+            B.add(self._r_dyn[i, 0], self._ie[i, 0], I5)
         for i in range(1, p):
-            B.add(self.r_dyn[i, 0], self.ie[i - 1, 0], -I5, group="Ad")
+            B.add(self._r_dyn[i, 0], self._ie[i - 1, 0], -I5, group="Ad")
         for i in range(p):
-            B.add(self.r_dyn[i, 0], self.iu[i, 0], -np.ones((NX, NU)), group="Bd")
+            B.add(self._r_dyn[i, 0], self._iu[i, 0], -np.ones((NX, NU)), group="Bd")
         if c:
             for i in range(p):
                 # twist rows act on (e_v, e_ω) of e_{i+1}
-                B.add(self.r_push[i, 0], self.ie[i, 3], np.ones((NS, 2)), group="Me")
+                B.add(self._r_push[i, 0], self._ie[i, 3], np.ones((NS, 2)), group="Me")
             for i in range(p):
-                B.add(self.r_push[i, 0], self.if_[i, 0], np.ones((NS, NF)), group="W")
+                B.add(self._r_push[i, 0], self._if[i, 0], np.ones((NS, NF)), group="W")
             sel = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])  # slack rows 0 and 2
             for i in range(p):
-                B.add(self.r_push[i, 0], self.isp[i, 0], -sel)
-                B.add(self.r_push[i, 0], self.ism[i, 0], sel)
-        self.Aeq = B.freeze()
-        self.ix_Ad = B.data_index("Ad")
-        self.ix_Bd = B.data_index("Bd")
+                B.add(self._r_push[i, 0], self._isp[i, 0], -sel)
+                B.add(self._r_push[i, 0], self._ism[i, 0], sel)
+        Aeq = B.freeze()
+        self._ix_Ad = B.data_index("Ad") if p > 1 else np.zeros(0, dtype=np.int64)
+        self._ix_Bd = B.data_index("Bd")
         if c:
-            self.ix_Me = B.data_index("Me")
-            self.ix_W = B.data_index("W")
-        self.Aeq_data = self.Aeq.data.copy()
-        self.beq = np.zeros(meq)
+            self._ix_Me = B.data_index("Me")
+            self._ix_W = B.data_index("W")
+        self._Aeq_data = Aeq.data.copy()
+        self._beq = np.zeros(meq)
 
         # ---- rate limits Δu_min ≤ u_i − u_{i−1} ≤ Δu_max (u_{−1}: the last applied input).
         # Hard: u_i = u_{i−1} always satisfies them, so they can never make the QP infeasible.
-        self.r_rate = np.arange(p * NU).reshape(p, NU)
+        self._r_rate = np.arange(p * NU).reshape(p, NU)
         R = SparseBlocks(p * NU, n)
         for i in range(p):
-            R.add(self.r_rate[i, 0], self.iu[i, 0], I2)
+            R.add(self._r_rate[i, 0], self._iu[i, 0], I2)
             if i > 0:
-                R.add(self.r_rate[i, 0], self.iu[i - 1, 0], -I2)
-        self.G = R.freeze()
-        inf = np.inf
-        self.gl = np.empty(p * NU)
-        self.gu = np.empty(p * NU)
-        self.gl[self.r_rate] = -s.da_max, -s.deps_max
-        self.gu[self.r_rate] = s.da_max, s.deps_max
+                R.add(self._r_rate[i, 0], self._iu[i - 1, 0], -I2)
+        rate_matrix = R.freeze()
+        du = self._du_max
+        self._rate_lo = np.empty(p * NU)
+        self._rate_hi = np.empty(p * NU)
+        self._rate_lo[self._r_rate] = -du
+        self._rate_hi[self._r_rate] = du
 
         # ---- variable bounds
-        xl = np.full(n, -inf)
-        xu = np.full(n, inf)
-        xl[self.iu] = -s.a_max, -s.eps_max
-        xu[self.iu] = s.a_max, s.eps_max
-        for idx in (self.if_, self.isp, self.ism):
+        xl = np.full(n, -np.inf)
+        xu = np.full(n, np.inf)
+        xl[self._iu] = -self._u_max
+        xu[self._iu] = self._u_max
+        for idx in (self._if, self._isp, self._ism):
             xl[idx.ravel()] = 0.0
-        self.xl, self.xu = xl, xu
-        self.du_max = np.array([s.da_max, s.deps_max])
-        qp = QPData(self.P, self.q0.copy(), self.Aeq, self.beq, self.G, self.gl, self.gu, xl, xu)
-        self.solver = make_backend(s.solver, qp, s.eps, s.max_iter)
+        self.qp = QPData(P_upper, self._q0.copy(), Aeq, self._beq, rate_matrix, self._rate_lo,
+                         self._rate_hi, xl, xu)
+        """The QP as first set up (its equality values and bounds change in place per step)."""
+        self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])
-        self.shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
+        self._shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
 
     # ------------------------------------------------------------------ reference
     @property
@@ -343,9 +305,9 @@ class LTVMPC:
 
         The reference is a pure function of time; on the half-step grid of a closed loop
         (t = k Ts) the samples are cached, so each step reads them instead of re-evaluating the
-        path (about 0.1 ms at p = 20). Off-grid times are evaluated directly.
+        path. Off-grid times are evaluated directly.
         """
-        h = 0.5 * self.s.Ts
+        h = 0.5 * self.settings.Ts
         j = t / h
         j0 = round(j)
         if j0 < 0 or abs(j - j0) > 1e-9:
@@ -360,16 +322,34 @@ class LTVMPC:
     # ------------------------------------------------------------------ state
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
         """Forget the previous plan; the robot's current velocity command is ``(v, ω)``."""
-        self.v_cmd = float(v)
-        self.w_cmd = float(omega)
-        self.u_prev = np.zeros(NU)
-        self.x_prev: NDArray[np.float64] | None = None
+        self._v_cmd = float(v)
+        self._w_cmd = float(omega)
+        self._u_prev = np.zeros(NU)
+        self._x_prev: NDArray[np.float64] | None = None
+        self._plan: Plan | None = None
         self.failures = 0
+        """QP failures in a row (a fallback was used)."""
 
     @property
     def command(self) -> tuple[float, float]:
-        """Velocity command ``(v, ω)`` to send at the next step [m/s, rad/s]."""
-        return self.v_cmd, self.w_cmd
+        """Velocity command ``(v, ω)`` the next :meth:`step` returns as ``command`` [m/s, rad/s]."""
+        return self._v_cmd, self._w_cmd
+
+    @property
+    def last_input(self) -> tuple[float, float]:
+        """The last applied input ``u[k−1] = (a, ε)`` (the rate limits' reference)."""
+        return float(self._u_prev[0]), float(self._u_prev[1])
+
+    @property
+    def plan(self) -> Plan | None:
+        """The plan of the last step (None before the first step or after braking)."""
+        return self._plan
+
+    def _make_plan(self, x: NDArray[np.float64], e0: NDArray[np.float64]) -> Plan:
+        errors = np.empty((self.horizon + 1, NX))
+        errors[0] = e0
+        errors[1:] = x[self._ie]
+        return Plan(errors, x[self._iu], x[self._if])
 
     # ------------------------------------------------------------------ step
     def error(self, t: float, robot_pose: ArrayLike,
@@ -381,27 +361,38 @@ class LTVMPC:
         bumper at its nominal distance ``d``: the controller then steers the object, not the
         robot, onto the reference, so slip along the bumper is corrected instead of kept.
         """
-        xi_d = self._reference(t, 1)[0][0]
+        return self._error(self._reference(t, 1)[0][0], robot_pose, object_pose)
+
+    def _error(self, xi_d: NDArray[np.float64], robot_pose: ArrayLike,
+               object_pose: ArrayLike | None) -> NDArray[np.float64]:
         r = np.asarray(robot_pose, dtype=float)
-        if self.s.object_feedback and object_pose is not None:
+        if self.settings.object_feedback and object_pose is not None and self.reference.d > 0:
             o = np.asarray(object_pose, dtype=float)
             d = self.reference.d
             c, sn = math.cos(r[2]), math.sin(r[2])
             r = np.array([o[0] - d * c, o[1] - d * sn, r[2]])
-        xi = np.array([r[0], r[1], r[2], self.v_cmd, self.w_cmd])
+        xi = np.array([r[0], r[1], r[2], self._v_cmd, self._w_cmd])
         return tracking_error(xi, xi_d)
 
-    def step(self, t: float, robot_pose: ArrayLike, object_pose: ArrayLike) -> StepInfo:
-        """One pass of Algorithm 1 at time ``t``; updates :attr:`command`."""
+    def step(self, measurement: Measurement) -> ControlStep:
+        """One pass of Algorithm 1 at ``measurement.t``.
+
+        Returns the command to send now (formed at the previous step) and prepares the next one
+        (``next_command``); see :mod:`pushmpc.interfaces` for the timing.
+        """
         t_start = time.perf_counter()
-        s, p, Ts = self.s, self.p, self.s.Ts
-        e0 = self.error(t, robot_pose, object_pose)
-        _, V = self._reference(t, 2 * p + 1)
+        p, Ts = self.horizon, self.settings.Ts
+        t = measurement.t
+        robot_pose, object_pose = measurement.robot_pose, measurement.object_pose
+        command = (self._v_cmd, self._w_cmd)
+        XI, V = self._reference(t, 2 * p + 1)
+        xi_d = XI[0]
+        e0 = self._error(xi_d, robot_pose, object_pose)
         Vk = V[0::2]  # v at t_k + i Ts, i = 0..p
 
         # predict with the shifted previous solution
-        x_shift = self.x_prev[self.shift_idx] if self.x_prev is not None else None
-        U_tilde = x_shift[self.iu] if x_shift is not None else np.zeros((p, NU))
+        x_shift = self._x_prev[self._shift_idx] if self._x_prev is not None else None
+        U_tilde = x_shift[self._iu] if x_shift is not None else np.zeros((p, NU))
         E = _rk4_rollout(e0, U_tilde, V, Ts)
 
         # linearize + discretize (batched)
@@ -410,66 +401,85 @@ class LTVMPC:
         cvec = E[1:] - np.einsum("pij,pj->pi", Ad, E[:-1]) - np.einsum("pij,pj->pi", Bd, U_tilde)
 
         # update the QP in place
-        Ax = self.Aeq_data
-        Ax[self.ix_Ad] = -Ad[1:].ravel()
-        Ax[self.ix_Bd] = -Bd.ravel()
-        beq = self.beq
-        beq[self.r_dyn] = cvec
-        beq[self.r_dyn[0]] += Ad[0] @ e0
-        if self.c:
+        Ax = self._Aeq_data
+        Ax[self._ix_Ad] = -Ad[1:].ravel()
+        Ax[self._ix_Bd] = -Bd.ravel()
+        beq = self._beq
+        beq[self._r_dyn] = cvec
+        beq[self._r_dyn[0]] += Ad[0] @ e0
+        if self.pushing_constraint:
             rel = relative_pose(robot_pose, object_pose)
             px, py = float(rel[0]), float(rel[1])
             L, Wd = self.object_size
             lim = 0.5 * (Wd + self.bumper_width) - 0.01
             py_g = min(max(py, -lim), lim)
-            G = rectangle_grasp_matrix(0.0, self.mu, L, Wd, py_g, self.bumper_width)
-            W = self.Hv @ G
+            Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
+            W = self._Hv @ Gr
             # rows: forward (v − ω p_y = W₀f), turn (ω = W₂f), and their consequence
             # W₁f = p_x W₂f, which involves f alone (f = 0 satisfies it: no slack needed).
             W = np.array([W[0], W[1] - px * W[2], W[2]])
             Me = np.array([[1.0, -py], [0.0, 0.0], [0.0, 1.0]])
-            Ax[self.ix_Me] = np.tile(Me.ravel(), p)
-            Ax[self.ix_W] = np.tile((-W).ravel(), p)
+            Ax[self._ix_Me] = np.tile(Me.ravel(), p)
+            Ax[self._ix_W] = np.tile((-W).ravel(), p)
             vd, wd = Vk[1:, 0], Vk[1:, 1]
-            beq[self.r_push] = -np.stack([vd - py * wd, 0.0 * wd, wd], axis=-1)
-        q = self.q0.copy()
-        q[self.iu[0]] = -2.0 * (self.Rdu @ self.u_prev)
-        self.gl[self.r_rate[0]] = self.u_prev - self.du_max
-        self.gu[self.r_rate[0]] = self.u_prev + self.du_max
+            beq[self._r_push] = -np.stack([vd - py * wd, 0.0 * wd, wd], axis=-1)
+        q = self._q0.copy()
+        q[self._iu[0]] = -2.0 * (self._Rdu @ self._u_prev)
+        self._rate_lo[self._r_rate[0]] = self._u_prev - self._du_max
+        self._rate_hi[self._r_rate[0]] = self._u_prev + self._du_max
 
         t_solve = time.perf_counter()
-        self.solver.update(q, Ax, beq, self.gl, self.gu)
-        sol = self.solver.solve(x_shift)
+        self.backend.update(q, Ax, beq, self._rate_lo, self._rate_hi)
+        sol = self.backend.solve(x_shift)
         solve_time = time.perf_counter() - t_solve
-        status = sol.status
-        ok = sol.ok
 
-        if ok and sol.x is not None:
+        a_max, eps_max = float(self._u_max[0]), float(self._u_max[1])
+        plan: Plan | None
+        if sol.ok and sol.x is not None:
             x = sol.x
-            self.x_prev = x
+            self._x_prev = x
             self.failures = 0
-            a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
-            push = float(np.abs(x[self.isp] - x[self.ism]).sum()) if self.c else 0.0
-            forces = tuple(float(f) for f in x[self.if_[0]]) if self.c else (0.0,) * 4
+            status = Status.SOLVED
+            a, eps = float(x[self._iu[0, 0]]), float(x[self._iu[0, 1]])
+            push = (float(np.abs(x[self._isp] - x[self._ism]).sum())
+                    if self.pushing_constraint else 0.0)
+            forces = (tuple(float(f) for f in x[self._if[0]]) if self.pushing_constraint
+                      else (0.0,) * 4)
+            plan = self._make_plan(x, e0)
         else:
             self.failures += 1
-            push = float("nan")
-            forces = (float("nan"),) * 4
+            push = math.nan
+            forces = (math.nan,) * 4
             if x_shift is not None and self.failures <= p:
                 x = x_shift
-                self.x_prev = x
-                a, eps = float(x[self.iu[0, 0]]), float(x[self.iu[0, 1]])
-                status = f"fallback-shift({status})"
+                self._x_prev = x
+                a, eps = float(x[self._iu[0, 0]]), float(x[self._iu[0, 1]])
+                status = Status.FALLBACK_SHIFT
+                plan = self._make_plan(x, e0)
             else:
-                a = -math.copysign(min(abs(self.v_cmd) / Ts, s.a_max), self.v_cmd)
-                eps = -math.copysign(min(abs(self.w_cmd) / Ts, s.eps_max), self.w_cmd)
-                self.x_prev = None
-                status = f"fallback-brake({status})"
-        a = min(max(a, -s.a_max), s.a_max)
-        eps = min(max(eps, -s.eps_max), s.eps_max)
-        self.u_prev = np.array([a, eps])
-        self.v_cmd = min(max(self.v_cmd + Ts * a, -s.v_max), s.v_max)
-        self.w_cmd = min(max(self.w_cmd + Ts * eps, -s.w_max), s.w_max)
+                a = -math.copysign(min(abs(self._v_cmd) / Ts, a_max), self._v_cmd)
+                eps = -math.copysign(min(abs(self._w_cmd) / Ts, eps_max), self._w_cmd)
+                self._x_prev = None
+                status = Status.FALLBACK_BRAKE
+                plan = None
+        a = min(max(a, -a_max), a_max)
+        eps = min(max(eps, -eps_max), eps_max)
+        self._u_prev = np.array([a, eps])
+        rb = self.robot
+        self._v_cmd = min(max(self._v_cmd + Ts * a, -rb.max_speed), rb.max_speed)
+        self._w_cmd = min(max(self._w_cmd + Ts * eps, -rb.max_turn_rate), rb.max_turn_rate)
+        self._plan = plan
+        ref = self.reference
+        obj_ref = None
+        if ref.d > 0.0:
+            cth, sth = math.cos(xi_d[2]), math.sin(xi_d[2])
+            obj_ref = np.array([xi_d[0] + ref.d * cth, xi_d[1] + ref.d * sth,
+                                xi_d[2] - ref.alpha])
         step_time = time.perf_counter() - t_start
-        return StepInfo(status, sol.iterations, push, solve_time, step_time, a, eps,
-                        forces, e0)  # type: ignore[arg-type]
+        return ControlStep(
+            command=command, next_command=(self._v_cmd, self._w_cmd), status=status,
+            solver_status=sol.status, inputs=(a, eps),
+            forces=forces,  # type: ignore[arg-type]
+            error=e0, reference=xi_d, object_reference=obj_ref, plan=plan,
+            iterations=sol.iterations, push_slack=push, solve_time=solve_time,
+            step_time=step_time)

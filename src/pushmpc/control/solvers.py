@@ -1,11 +1,10 @@
 """QP backends for the MPC: the same QP, handed to PIQP or Clarabel (interior point) or OSQP (ADMM).
 
-The QP is given in split form ``min ½ xᵀPx + qᵀx`` s.t. ``A_eq x = b_eq``, ``g_l ≤ G x ≤ g_u``,
-``x_l ≤ x ≤ x_u`` with fixed sparsity; per step only ``q``, the values of ``A_eq`` (in its CSC data
-order), ``b_eq`` and the bounds of ``G`` change. ``benchmarks/bench_controller.py`` compares the
-backends; PIQP is the default: of the two that met their tolerance on every step of the pushing
-QP (PIQP, Clarabel) it was 2.4× faster at p = 20, and OSQP failed on up to half the steps (see
-the README's performance table).
+The QP is given in split form ``min ½ xᵀPx + qᵀx`` s.t. ``A_eq x = b_eq``,
+``l_in ≤ A_in x ≤ u_in``, ``x_l ≤ x ≤ x_u`` with fixed sparsity; per step only ``q``, the values
+of ``A_eq`` (in its CSC data order), ``b_eq`` and the inequality bounds ``l_in``, ``u_in``
+change. ``benchmarks/bench_controller.py`` compares the backends (see the README's performance
+table for the measurements behind PIQP being the default).
 """
 
 from __future__ import annotations
@@ -30,14 +29,15 @@ class QPData:
     q: NDArray[np.float64]
     Aeq: sp.csc_matrix
     beq: NDArray[np.float64]
-    G: sp.csc_matrix
-    gl: NDArray[np.float64]
-    gu: NDArray[np.float64]
+    A_in: sp.csc_matrix
+    l_in: NDArray[np.float64]
+    u_in: NDArray[np.float64]
     xl: NDArray[np.float64]
     xu: NDArray[np.float64]
 
     def unpack(self) -> tuple:
-        return (self.P, self.q, self.Aeq, self.beq, self.G, self.gl, self.gu, self.xl, self.xu)
+        return (self.P, self.q, self.Aeq, self.beq, self.A_in, self.l_in, self.u_in, self.xl,
+                self.xu)
 
 
 @dataclass(frozen=True)
@@ -61,40 +61,40 @@ class OSQPBackend:
 
     name = "osqp"
 
-    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
-        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
+    def __init__(self, qp: QPData, tol: float, max_iter: int) -> None:
+        P, q, Aeq, beq, A_in, l_in, u_in, xl, xu = qp.unpack()
         import osqp
 
         n = P.shape[0]
-        self.meq, self.mg = Aeq.shape[0], G.shape[0]
+        self.meq, self.m_in = Aeq.shape[0], A_in.shape[0]
         eye = sp.identity(n, format="csc")
-        ne, ng = Aeq.nnz, G.nnz
+        ne, ni = Aeq.nnz, A_in.nnz
         # Stack tagged copies (tags 1..nnz) to learn where every block entry lands.
-        stacked = sp.vstack([_tag(Aeq, 0), _tag(G, ne), _tag(eye, ne + ng)], format="csc")
+        stacked = sp.vstack([_tag(Aeq, 0), _tag(A_in, ne), _tag(eye, ne + ni)], format="csc")
         stacked.sort_indices()
         tags = stacked.data.astype(np.int64) - 1
-        values = np.concatenate([Aeq.data, G.data, eye.data])
+        values = np.concatenate([Aeq.data, A_in.data, eye.data])
         self.eq_pos = np.empty(ne, dtype=np.int64)
         where = np.nonzero(tags < ne)[0]
         self.eq_pos[tags[where]] = where
         stacked.data = values[tags]
         self.Ax = stacked.data.copy()
-        self.l = np.concatenate([beq, gl, xl])
-        self.u = np.concatenate([beq, gu, xu])
+        self.l = np.concatenate([beq, l_in, xl])
+        self.u = np.concatenate([beq, u_in, xu])
         self.solver = osqp.OSQP()
-        self.solver.setup(P, q, stacked, self.l, self.u, eps_abs=eps, eps_rel=eps,
+        self.solver.setup(P, q, stacked, self.l, self.u, eps_abs=tol, eps_rel=tol,
                           max_iter=max_iter, warm_starting=True, polishing=False, verbose=False,
                           adaptive_rho=True)
 
     def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
-               beq: NDArray[np.float64], gl: NDArray[np.float64],
-               gu: NDArray[np.float64]) -> None:
+               beq: NDArray[np.float64], l_in: NDArray[np.float64],
+               u_in: NDArray[np.float64]) -> None:
         self.Ax[self.eq_pos] = Aeq_data
-        me, mg = self.meq, self.mg
+        me, mi = self.meq, self.m_in
         self.l[:me] = beq
         self.u[:me] = beq
-        self.l[me:me + mg] = gl
-        self.u[me:me + mg] = gu
+        self.l[me:me + mi] = l_in
+        self.u[me:me + mi] = u_in
         self.solver.update(q=q, l=self.l, u=self.u, Ax=self.Ax)
 
     def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
@@ -111,33 +111,33 @@ class PIQPBackend:
 
     name = "piqp"
 
-    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
-        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
+    def __init__(self, qp: QPData, tol: float, max_iter: int) -> None:
+        P, q, Aeq, beq, A_in, l_in, u_in, xl, xu = qp.unpack()
         import piqp
 
         self.Aeq = Aeq.copy()
         self.Aeq.sort_indices()
         s = piqp.SparseSolver()
         s.settings.verbose = False
-        s.settings.eps_abs = eps
-        s.settings.eps_rel = eps
+        s.settings.eps_abs = tol
+        s.settings.eps_rel = tol
         # PIQP also checks the duality gap, by default to 1e-8/1e-9 whatever eps_abs says;
         # hold it to the same tolerance as the residuals.
-        s.settings.eps_duality_gap_abs = eps
-        s.settings.eps_duality_gap_rel = min(eps, 1e-8)
+        s.settings.eps_duality_gap_abs = tol
+        s.settings.eps_duality_gap_rel = min(tol, 1e-8)
         s.settings.max_iter = max_iter
         # The data change little from step to step: keep the Ruiz scaling of the first setup
         # (measured: update 97 → 23 µs at p = 20).
         s.settings.preconditioner_reuse_on_update = True
-        s.setup(P, q, self.Aeq, beq, G, gl, gu, xl, xu)
+        s.setup(P, q, self.Aeq, beq, A_in, l_in, u_in, xl, xu)
         self.solver = s
         self._piqp = piqp
 
     def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
-               beq: NDArray[np.float64], gl: NDArray[np.float64],
-               gu: NDArray[np.float64]) -> None:
+               beq: NDArray[np.float64], l_in: NDArray[np.float64],
+               u_in: NDArray[np.float64]) -> None:
         self.Aeq.data[:] = Aeq_data
-        self.solver.update(c=q, A=self.Aeq, b=beq, h_l=gl, h_u=gu)
+        self.solver.update(c=q, A=self.Aeq, b=beq, h_l=l_in, h_u=u_in)
 
     def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
         st = self.solver.solve()
@@ -152,17 +152,17 @@ class ClarabelBackend:
 
     name = "clarabel"
 
-    def __init__(self, qp: QPData, eps: float, max_iter: int) -> None:
-        P, q, Aeq, beq, G, gl, gu, xl, xu = qp.unpack()
+    def __init__(self, qp: QPData, tol: float, max_iter: int) -> None:
+        P, q, Aeq, beq, A_in, l_in, u_in, xl, xu = qp.unpack()
         import clarabel
 
         n = P.shape[0]
-        self.meq, self.mg = Aeq.shape[0], G.shape[0]
+        self.meq, self.m_in = Aeq.shape[0], A_in.shape[0]
         lo = np.nonzero(np.isfinite(xl))[0]
         hi = np.nonzero(np.isfinite(xu))[0]
         eye = sp.identity(n, format="csr")
         ne = Aeq.nnz
-        blocks = [_tag(Aeq, 0), G, -G, -eye[lo], eye[hi]]
+        blocks = [_tag(Aeq, 0), A_in, -A_in, -eye[lo], eye[hi]]
         stacked = sp.vstack(blocks, format="csc")
         stacked.sort_indices()
         tags = stacked.data.copy()
@@ -175,25 +175,25 @@ class ClarabelBackend:
         stacked.data[where] = Aeq.data[tags[where].astype(np.int64) - 1]
         self.A = stacked
         self.xl_f, self.xu_f = xl[lo], xu[hi]
-        self.b = np.concatenate([beq, gu, -gl, -self.xl_f, self.xu_f])
+        self.b = np.concatenate([beq, u_in, -l_in, -self.xl_f, self.xu_f])
         st = clarabel.DefaultSettings()
         st.verbose = False
         st.presolve_enable = False
-        st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = eps
+        st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
         st.max_iter = max_iter
         cones = [clarabel.ZeroConeT(self.meq),
-                 clarabel.NonnegativeConeT(2 * self.mg + len(lo) + len(hi))]
+                 clarabel.NonnegativeConeT(2 * self.m_in + len(lo) + len(hi))]
         self.solver = clarabel.DefaultSolver(P, q, self.A, self.b, cones, st)
         self._cl = clarabel
 
     def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
-               beq: NDArray[np.float64], gl: NDArray[np.float64],
-               gu: NDArray[np.float64]) -> None:
+               beq: NDArray[np.float64], l_in: NDArray[np.float64],
+               u_in: NDArray[np.float64]) -> None:
         self.A.data[self.eq_pos] = Aeq_data
-        me, mg = self.meq, self.mg
+        me, mi = self.meq, self.m_in
         self.b[:me] = beq
-        self.b[me:me + mg] = gu
-        self.b[me + mg:me + 2 * mg] = -gl
+        self.b[me:me + mi] = u_in
+        self.b[me + mi:me + 2 * mi] = -l_in
         self.solver.update(q=q, b=self.b, A=self.A)
 
     def solve(self, x0: NDArray[np.float64] | None = None) -> QPSolution:
@@ -210,10 +210,10 @@ BACKENDS: dict[str, type[Backend]] = {
 }
 
 
-def make_backend(name: str, qp: QPData, eps: float, max_iter: int) -> Backend:
+def make_backend(name: str, qp: QPData, tol: float, max_iter: int) -> Backend:
     """Instantiate a backend by name (``"piqp"``, ``"osqp"`` or ``"clarabel"``)."""
     try:
         cls = BACKENDS[name]
     except KeyError:
         raise ValueError(f"unknown QP solver {name!r}; choose one of {sorted(BACKENDS)}") from None
-    return cls(qp, eps, max_iter)
+    return cls(qp, tol, max_iter)

@@ -51,12 +51,12 @@ def bench_horizons(horizons: list[int], solver: str = "piqp", steps: int = 200,
     """Median and p99 controller step time per horizon [ms], with BLAS pinned to one thread."""
     from threadpoolctl import threadpool_limits
 
-    from pushmpc.experiments.runner import run_closed_loop
+    from pushmpc.simulation import simulate
 
     rows = []
     with threadpool_limits(1):
         for p in horizons:
-            res = run_closed_loop(bench_scenario(p, solver, steps, constraint))
+            res = simulate(bench_scenario(p, solver, steps, constraint))
             st = res.log["step_time"][5:] * 1e3  # skip warm-up steps
             so = res.log["solve_time"][5:] * 1e3
             rows.append({

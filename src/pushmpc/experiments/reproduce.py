@@ -13,16 +13,16 @@ in the report.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 from pushmpc.experiments.io import write_log_csv
-from pushmpc.experiments.runner import RunResult, run_closed_loop
-from pushmpc.plants.base import make_plant
+from pushmpc.experiments.manipulation import reproduce_manipulation
+from pushmpc.progress import Progress
 from pushmpc.scenario import Scenario, scenario_from_dict
+from pushmpc.simulation import SimulationResult, simulate
 
 __all__ = ["PAPER_PHIS", "line_scenario", "line_tracking", "reproduce"]
 
@@ -46,25 +46,7 @@ def line_scenario(phi: float, plant: str, quick: bool = False,
     })
 
 
-class _Bar:
-    """A plain progress bar on stderr (one line, redrawn)."""
-
-    def __init__(self, total: int) -> None:
-        self.total, self.done, self.t0 = total, 0, time.perf_counter()
-        self.tty = sys.stderr.isatty()
-
-    def advance(self, label: str) -> None:
-        self.done += 1
-        el = time.perf_counter() - self.t0
-        w = 30
-        k = int(w * self.done / self.total)
-        end = "\n" if (self.done == self.total or not self.tty) else ""
-        sys.stderr.write(f"\rreproduce [{'#' * k}{'.' * (w - k)}] {self.done}/{self.total} "
-                         f"{el:6.1f}s  {label:<40}{end}")
-        sys.stderr.flush()
-
-
-def _row(res: RunResult, phi: float, constraint: bool) -> dict[str, Any]:
+def _row(res: SimulationResult, phi: float, constraint: bool) -> dict[str, Any]:
     s = res.summary
     return {
         "phi": phi, "constraint": constraint,
@@ -78,9 +60,9 @@ def _row(res: RunResult, phi: float, constraint: bool) -> dict[str, Any]:
     }
 
 
-def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
+def line_tracking(out: Path, plant: str, quick: bool, bar: Progress | None = None
                   ) -> tuple[list[dict[str, Any]], list[dict[str, Any]],
-                             dict[tuple[float, bool], RunResult]]:
+                             dict[tuple[float, bool], SimulationResult]]:
     """Run the line-tracking study; write logs and figures into ``out``.
 
     Returns the paper-method rows (with and without the constraint), the rows of our
@@ -95,7 +77,7 @@ def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
     for phi in phis:
         for constraint in (True, False):
             sc = line_scenario(phi, plant, quick)
-            res = run_closed_loop(sc, make_plant(plant), pushing_constraint=constraint)
+            res = simulate(sc, pushing_constraint=constraint)
             runs[(phi, constraint)] = res
             rows.append(_row(res, phi, constraint))
             tag = f"line_phi{phi:g}_{'with' if constraint else 'without'}"
@@ -105,7 +87,7 @@ def line_tracking(out: Path, plant: str, quick: bool, bar: _Bar | None = None
     fb_rows = []
     for phi in phis:
         sc = line_scenario(phi, plant, quick, object_feedback=True)
-        res = run_closed_loop(sc, make_plant(plant), pushing_constraint=True)
+        res = simulate(sc, pushing_constraint=True)
         fb_rows.append(_row(res, phi, True))
         write_log_csv(res.log, logs / f"line_phi{phi:g}_with_object_feedback.csv")
         if bar:
@@ -234,7 +216,9 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
                 f"line {s['length']:.3f} m" if s["kind"] == "line"
                 else f"arc R = {s['radius']:.3f} m, {s['angle_deg']:+.1f}°"
                 for s in p["segments"])
-            L.append(f"| {i} | {p['face']} | {segs} | {p['min_robot_turn_radius_m']:.3f} |")
+            radius = p["min_robot_turn_radius_m"]
+            radius_text = "straight" if radius is None else f"{radius:.3f}"
+            L.append(f"| {i} | {p['face']} | {segs} | {radius_text} |")
         L.append("")
         L.append("The pushes loop out and back because the sticking limit bounds the robot's "
                  "turning radius from below (p_x / μ_pusher = 1.33 m here): turning the package "
@@ -279,10 +263,12 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
     """Run everything, write ``report.md`` and ``results.json`` into ``out``; print a summary."""
     t0 = time.perf_counter()
     n_line = 3 * len(QUICK_PHIS if quick else PAPER_PHIS)
-    manip_fn = _manipulation_runner()
-    bar = _Bar(n_line + (2 if manip_fn else 0))
-    rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
-    manip = manip_fn(out, plant, quick, bar) if manip_fn else None
+    bar = Progress(n_line + 2, "reproduce", unit="runs")
+    try:
+        rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
+        manip = reproduce_manipulation(out, plant, quick, bar)
+    finally:
+        bar.close()
     wall = time.perf_counter() - t0
     sc = runs[next(iter(runs))].scenario
     params = {"line_tracking": _scenario_dict(replace(sc, name="line-phi-<phi>"))}
@@ -303,12 +289,3 @@ def _scenario_dict(sc: Scenario) -> dict[str, Any]:
     d = asdict(sc)
     d["task"]["segments"] = [asdict(s) for s in sc.task.segments]
     return d
-
-
-def _manipulation_runner():  # type: ignore[no-untyped-def]
-    """The complete-manipulation experiment, when available."""
-    try:
-        from pushmpc.experiments.manipulation import reproduce_manipulation
-    except ImportError:
-        return None
-    return reproduce_manipulation

@@ -1,25 +1,27 @@
 """MuJoCo physics plant: a Pioneer 3-DX with a flat bumper pushing a box across a floor.
 
 The model is the MJCF pair ``assets/pioneer3dx.xml`` (robot) and ``assets/scene.xml`` (floor,
-package, camera), edited at load time through :class:`mujoco.MjSpec` so that every value of the
-scenario's :class:`~pushmpc.scenario.RobotSpec`, :class:`~pushmpc.scenario.ObjectSpec` and
-:class:`~pushmpc.scenario.MujocoSpec` is honoured. The plant is a physical model in its own right:
-it shares no code with the controller's prediction model. ``scene.xml`` explains the physics
-choices (Euler integrator, explicit bumper–package contact pairs, the package's floor friction as
-dry friction of 4 support points in 16 directions each instead of a MuJoCo contact).
+package, camera), edited at construction through :class:`mujoco.MjSpec` so that every value of
+:class:`~pushmpc.model.params.RobotParams`, :class:`~pushmpc.model.params.ObjectParams` and
+:class:`~pushmpc.plants.settings.MujocoSettings` is honoured; the package's 64 floor-friction
+tendons and their anchors are generated here, not written out in the XML. The plant is a physical
+model in its own right: it shares no code with the controller's prediction model. ``scene.xml``
+explains the physics choices (Euler integrator, explicit bumper–package contact pairs, the
+package's floor friction as dry friction of 4 support points in 16 directions each instead of a
+MuJoCo contact).
 
-What the plant does per control period (``scenario.controller.Ts``), like a Pioneer 3-DX taking
-``cmd_vel`` over ROS (paper, Section "Simulations"):
+What the plant does per control period ``Ts``, like a Pioneer 3-DX taking ``cmd_vel`` over ROS
+(paper, Section "Simulations"):
 
 1. clamp the command to ``|v| ≤ robot.max_speed`` and ``|ω| ≤ robot.max_turn_rate``;
 2. ramp the velocity setpoints towards it at ``robot.max_accel`` and ``robot.max_ang_accel``
    (the P3-DX firmware ramps its setpoints at TransAccel/RotAccel, ARIA ``p3dx.p``), one ramp
    increment per physics step;
 3. convert to wheel speeds ``(v ∓ ω b/2)/r`` (left, right) and feed them to the wheel speed servos:
-   proportional torque ``kv (target − speed)``, ``kv = mujoco.wheel_kv``, plus an integral term
+   proportional torque ``kv (target − speed)``, ``kv = settings.wheel_kv``, plus an integral term
    ``ki ∫ (target − speed) dt`` (the P3-DX's motor controller is a PID; ``ki = 0`` gives the pure
-   velocity servo), the sum saturated at ``±mujoco.wheel_torque``;
-4. integrate ``Ts / mujoco.timestep`` physics steps;
+   velocity servo), the sum saturated at ``±settings.wheel_torque``;
+4. integrate ``Ts / settings.timestep`` physics steps;
 5. return what the robot would measure: its pose and ``(v, ω)`` (from the base body), and the
    package pose ``(x, y, yaw)``.
 
@@ -42,10 +44,12 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pushmpc.geometry import pose_ahead
+from pushmpc.interfaces import Measurement
 from pushmpc.model.limit_surface import GRAVITY, rectangle_polar_moment
+from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
-from pushmpc.plants.base import Measurement
-from pushmpc.scenario import MujocoSpec, ObjectSpec, RobotSpec, Scenario
+from pushmpc.plants.settings import MujocoSettings
 
 if TYPE_CHECKING:
     from pushmpc.plants.render import Recorder
@@ -59,25 +63,30 @@ __all__ = [
     "support_points",
 ]
 
-# --- Fixed geometry of the Pioneer 3-DX body (datasheet values, see assets/pioneer3dx.xml) ---
-_CHASSIS_HALF_LENGTH = 0.455 / 2.0  # datasheet body length 455 mm
-_CHASSIS_HALF_WIDTH = 0.135  # body between the wheels (overall 381 mm incl. wheels)
+# --- Modelling constants of the Pioneer 3-DX body (see assets/pioneer3dx.xml) -----------------
+# The body's length and height come from RobotParams (body_length, body_height; datasheet
+# 455 x 381 x 237 mm); these are the shapes the datasheet does not give.
+_CHASSIS_HALF_WIDTH = 0.135  # chassis box between the wheels (overall width incl. wheels: 381 mm)
 _CHASSIS_BOTTOM = 0.060  # ground clearance [m] (modelling choice)
-_CHASSIS_TOP = 0.237  # datasheet body height 237 mm
+_CHASSIS_MIN_LENGTH = 0.05  # the chassis box keeps at least this length behind a short bumper [m]
+_TOP_PLATE_INSET = 0.0275  # the visual top plate is this much shorter than the body at each end
 _BUMPER_THICKNESS = 0.02  # [m]
 _BUMPER_BOTTOM = 0.010  # bumper spans 10 mm ... 100 mm above the floor
 _BUMPER_TOP = 0.100
-_CASTER_RADIUS = 0.0375  # 75 mm caster wheel (modelling choice)
-_CASTER_X = -0.19  # caster position behind the axle [m]
+_CASTER_RADIUS = 0.0375  # 75 mm caster wheel (modelling choice), touching the body's back end
 _WHEEL_HALF_WIDTH = 0.0235  # 47 mm tyre width (visual geom and wheel inertia)
 _WHEEL_MASS_FRACTION = 0.05  # each drive wheel; the rest is the chassis
 _BUMPER_MASS_FRACTION = 0.02  # the floating bumper plate
 _COM_X = -0.04  # chassis centre of mass behind the axle [m]
 _COM_HEIGHT = 0.15  # chassis centre of mass above the floor [m]
-_BODY_INERTIA_BOX = (0.455, 0.381, 0.18)  # box whose inertia approximates the chassis [m]
-_N_SUPPORT = 4  # support points of the package
-_N_DIRECTIONS = 16  # dry-friction directions per support point (must match scene.xml)
+_INERTIA_BOX_HEIGHT = 0.18  # height of the box (body length x body width) whose inertia
+#                             approximates the chassis' [m]
+
+# --- The package's floor friction (see assets/scene.xml) ---------------------------------------
+_N_SUPPORT = 4  # support points of the package (sites support0..3 of scene.xml)
+_N_DIRECTIONS = 16  # dry-friction directions (tendons) per support point
 _ANCHOR_DISTANCE = 1000.0  # friction tendon anchors [m]: direction drift 1 mrad per metre moved
+_FRICTION_CLASS = "support_friction"  # scene.xml's default class of the friction tendons
 
 _SETTLE_TIME = 0.2  # settling of the contacts after reset [s]
 
@@ -91,7 +100,7 @@ def assets_dir() -> Path:
     return Path(str(resources.files("pushmpc") / "assets"))
 
 
-def support_points(obj: ObjectSpec) -> NDArray[np.float64]:
+def support_points(obj: ObjectParams) -> NDArray[np.float64]:
     """The four support points ``(4, 2)`` [m] of the package in its own frame, each carrying
     ``m g / 4``.
 
@@ -148,25 +157,29 @@ def _set_box_inertial(body: mujoco.MjsBody, mass: float, dims: tuple[float, floa
     body.explicitinertial = True
 
 
-def _edit_robot(spec: mujoco.MjSpec, robot: RobotSpec, mj: MujocoSpec,
+def _edit_robot(spec: mujoco.MjSpec, robot: RobotParams, settings: MujocoSettings,
                 wheel_ki: float) -> None:
     r, b = robot.wheel_radius, robot.wheel_separation
+    half_length = 0.5 * robot.body_length
     base = spec.body("base")
     base.pos = [0.0, 0.0, r]
     m_wheel = _WHEEL_MASS_FRACTION * robot.mass
     m_bumper = _BUMPER_MASS_FRACTION * robot.mass
-    _set_box_inertial(base, robot.mass - 2.0 * m_wheel - m_bumper, _BODY_INERTIA_BOX,
+    _set_box_inertial(base, robot.mass - 2.0 * m_wheel - m_bumper,
+                      (robot.body_length, robot.body_width, _INERTIA_BOX_HEIGHT),
                       (_COM_X, 0.0, _COM_HEIGHT - r))
 
-    front = min(_CHASSIS_HALF_LENGTH, robot.bumper_offset - _BUMPER_THICKNESS)
-    front = max(front, -_CHASSIS_HALF_LENGTH + 0.05)
-    back = -_CHASSIS_HALF_LENGTH
+    # The chassis box ends behind the bumper plate (or at the body's front, if that is nearer).
+    front = min(half_length, robot.bumper_offset - _BUMPER_THICKNESS)
+    front = max(front, -half_length + _CHASSIS_MIN_LENGTH)
+    back = -half_length
     chassis = spec.geom("chassis")
     chassis.size = [0.5 * (front - back), _CHASSIS_HALF_WIDTH,
-                    0.5 * (_CHASSIS_TOP - _CHASSIS_BOTTOM)]
-    chassis.pos = [0.5 * (front + back), 0.0, 0.5 * (_CHASSIS_TOP + _CHASSIS_BOTTOM) - r]
+                    0.5 * (robot.body_height - _CHASSIS_BOTTOM)]
+    chassis.pos = [0.5 * (front + back), 0.0, 0.5 * (robot.body_height + _CHASSIS_BOTTOM) - r]
     top = spec.geom("top_plate")
-    top.pos = [top.pos[0], 0.0, _CHASSIS_TOP - r + top.size[2]]
+    top.size = [half_length - _TOP_PLATE_INSET, top.size[1], top.size[2]]
+    top.pos = [top.pos[0], 0.0, robot.body_height - r + top.size[2]]
 
     bumper = spec.geom("bumper")
     bumper.size = [0.5 * _BUMPER_THICKNESS, 0.5 * robot.bumper_width,
@@ -179,7 +192,7 @@ def _edit_robot(spec: mujoco.MjSpec, robot: RobotSpec, mj: MujocoSpec,
 
     caster = spec.geom("caster")
     caster.size = [_CASTER_RADIUS, 0.0, 0.0]
-    caster.pos = [_CASTER_X, 0.0, _CASTER_RADIUS - r]
+    caster.pos = [-half_length + _CASTER_RADIUS, 0.0, _CASTER_RADIUS - r]
 
     i_axis = 0.5 * m_wheel * r**2
     i_other = m_wheel * (3.0 * r**2 + (2.0 * _WHEEL_HALF_WIDTH) ** 2) / 12.0
@@ -192,17 +205,17 @@ def _edit_robot(spec: mujoco.MjSpec, robot: RobotSpec, mj: MujocoSpec,
         wheel.explicitinertial = True
         spec.geom(f"{side}_wheel").size = [r, 0.0, 0.0]
         spec.geom(f"{side}_wheel_visual").size = [r, _WHEEL_HALF_WIDTH, 0.0]
-        spec.actuator(f"{side}_wheel").gainprm[0] = mj.wheel_kv
-        spec.actuator(f"{side}_wheel").biasprm[2] = -mj.wheel_kv
+        spec.actuator(f"{side}_wheel").gainprm[0] = settings.wheel_kv
+        spec.actuator(f"{side}_wheel").biasprm[2] = -settings.wheel_kv
         integral = spec.actuator(f"{side}_wheel_int")
         integral.gainprm[0] = wheel_ki
         integral.biasprm[1] = -wheel_ki
         joint = spec.joint(f"{side}_wheel")
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.actfrcrange = [-mj.wheel_torque, mj.wheel_torque]
+        joint.actfrcrange = [-settings.wheel_torque, settings.wheel_torque]
 
 
-def _edit_package(spec: mujoco.MjSpec, obj: ObjectSpec) -> None:
+def _edit_package(spec: mujoco.MjSpec, obj: ObjectParams) -> None:
     length, width = obj.size
     h = obj.height
     body = spec.body("package")
@@ -217,33 +230,45 @@ def _edit_package(spec: mujoco.MjSpec, obj: ObjectSpec) -> None:
         pair.friction = [obj.mu_pusher, obj.mu_pusher, *pair.friction[2:]]
         # A zero friction coefficient is a frictionless contact: condim 1.
         pair.condim = 3 if obj.mu_pusher > 0 else 1
-    # Floor friction: _N_SUPPORT points x _N_DIRECTIONS dry-friction tendons (see scene.xml).
-    # The mean over directions of sum_k |cos(phi_k - psi)| is 2 n / pi: with this frictionloss
-    # each point's sliding friction averages mu_ground m g / 4 over all directions.
+    # Floor friction (see scene.xml): support point i of _N_SUPPORT gets _N_DIRECTIONS spatial
+    # tendons "friction{i}_{k}" from a far world anchor "anchor{i}_{k}" in the fixed direction
+    # phi = (k + i / _N_SUPPORT) pi / _N_DIRECTIONS to the point, each with dry friction
+    # (frictionloss) fl. The mean over directions psi of sum_k |cos(phi_k - psi)| is 2 n / pi: with
+    # this fl each point's sliding friction averages mu_ground m g / 4 over all directions.
+    # Anchors are world sites and tendons are numbered i-major, k-minor, the order of the
+    # hand-written MJCF this replaces (the same compiled model, bit for bit).
     fl = obj.mu_ground * obj.mass * GRAVITY / _N_SUPPORT * math.pi / (2.0 * _N_DIRECTIONS)
+    tendon_class = spec.find_default(_FRICTION_CLASS)
+    if tendon_class is None:
+        raise ValueError(f"scene has no default class {_FRICTION_CLASS!r}")
     for i, (x, y) in enumerate(support_points(obj)):
         spec.site(f"support{i}").pos = [float(x), float(y), -0.5 * h]
         for k in range(_N_DIRECTIONS):
-            spec.tendon(f"friction{i}_{k}").frictionloss = fl
             phi = (k + i / _N_SUPPORT) * math.pi / _N_DIRECTIONS
-            spec.site(f"anchor{i}_{k}").pos = [_ANCHOR_DISTANCE * math.cos(phi),
-                                               _ANCHOR_DISTANCE * math.sin(phi), 0.0]
+            spec.worldbody.add_site(name=f"anchor{i}_{k}", group=5,
+                                    pos=[_ANCHOR_DISTANCE * math.cos(phi),
+                                         _ANCHOR_DISTANCE * math.sin(phi), 0.0])
+            tendon = spec.add_tendon(default=tendon_class, name=f"friction{i}_{k}",
+                                     frictionloss=fl)
+            tendon.wrap_site(f"anchor{i}_{k}")
+            tendon.wrap_site(f"support{i}")
 
 
-def build_model(scenario: Scenario, wheel_ki: float = DEFAULT_WHEEL_KI) -> mujoco.MjModel:
-    """Compile the scene for ``scenario`` (robot, package and physics options).
+def build_model(robot: RobotParams, obj: ObjectParams, settings: MujocoSettings | None = None,
+                wheel_ki: float = DEFAULT_WHEEL_KI) -> mujoco.MjModel:
+    """Compile the scene for ``robot``, ``obj`` and the physics ``settings`` (None: defaults).
 
     ``wheel_ki`` [N·m/rad] is the integral gain of the wheel speed servos (0: proportional only).
     """
     if not wheel_ki >= 0:
         raise ValueError(f"wheel_ki must be >= 0, got {wheel_ki!r}")
+    settings = MujocoSettings() if settings is None else settings
     spec = mujoco.MjSpec.from_file(str(assets_dir() / "scene.xml"))
-    _edit_robot(spec, scenario.robot, scenario.mujoco, wheel_ki)
-    _edit_package(spec, scenario.object)
-    mj = scenario.mujoco
-    spec.option.timestep = mj.timestep
-    spec.option.iterations = mj.iterations
-    spec.option.noslip_iterations = mj.noslip_iterations
+    _edit_robot(spec, robot, settings, wheel_ki)
+    _edit_package(spec, obj)
+    spec.option.timestep = settings.timestep
+    spec.option.iterations = settings.iterations
+    spec.option.noslip_iterations = settings.noslip_iterations
     return spec.compile()
 
 
@@ -287,11 +312,33 @@ def _quat_yaw(q: NDArray[np.float64]) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def _pose(value: ArrayLike, what: str) -> NDArray[np.float64]:
+    pose = np.asarray(value, dtype=float)
+    if pose.shape != (3,) or not np.isfinite(pose).all():
+        raise ValueError(f"{what} must be three finite numbers (x, y, θ), got {value!r}")
+    return pose.copy()
+
+
 class MujocoPlant:
-    """The MuJoCo plant (implements :class:`pushmpc.plants.base.Plant`).
+    """The MuJoCo plant (implements :class:`pushmpc.interfaces.Plant`).
+
+    The model is compiled at construction; :meth:`reset` places robot and package and must be
+    called before :meth:`step`. Use it as a context manager (or call :meth:`close`) to free the
+    renderer.
 
     Parameters
     ----------
+    robot, obj:
+        The robot and the pushed package.
+    Ts:
+        Control period [s]; a whole multiple of ``settings.timestep``.
+    settings:
+        Physics settings (None: :class:`~pushmpc.plants.settings.MujocoSettings` defaults).
+    robot_pose:
+        Axle centre and heading ``(x, y, θ)`` that :meth:`reset` uses by default.
+    object_pose:
+        Package centre and heading that :meth:`reset` uses by default; None: touching the bumper,
+        centred on it, with the robot's heading.
     render:
         Record offscreen frames (``frames``) with :class:`pushmpc.plants.render.Recorder`.
     width, height:
@@ -303,31 +350,48 @@ class MujocoPlant:
         camera of the scene (``"overview"``).
     wheel_ki:
         Integral gain of the wheel speed servos [N·m/rad]; ``0`` leaves the proportional servo
-        ``kv = mujoco.wheel_kv`` alone, which droops by ``torque / kv`` under load (about 1.3 %
+        ``kv = settings.wheel_kv`` alone, which droops by ``torque / kv`` under load (about 1.3 %
         of the speed when pushing the default package straight, 7 % of the turn rate when
         turning with it).
     """
 
     name = "mujoco"
 
-    def __init__(self, *, render: bool = False, width: int = 640, height: int = 480,
+    def __init__(self, robot: RobotParams, obj: ObjectParams, Ts: float,
+                 settings: MujocoSettings | None = None, *,
+                 robot_pose: ArrayLike = (0.0, 0.0, 0.0), object_pose: ArrayLike | None = None,
+                 render: bool = False, width: int = 640, height: int = 480,
                  fps: float | None = None, camera: str = "track",
                  wheel_ki: float = DEFAULT_WHEEL_KI) -> None:
+        settings = MujocoSettings() if settings is None else settings
+        if not (math.isfinite(Ts) and Ts > 0):
+            raise ValueError(f"Ts must be > 0, got {Ts!r}")
+        ratio = Ts / settings.timestep
+        nsub = round(ratio)
+        if nsub < 1 or abs(nsub - ratio) > 1e-6 * ratio:
+            raise ValueError(
+                f"the control period Ts ({Ts} s) must be a whole multiple of the physics "
+                f"timestep settings.timestep ({settings.timestep} s); Ts / timestep = {ratio:g}")
         if fps is not None and not fps > 0:
             raise ValueError(f"fps must be > 0 or None, got {fps!r}")
         if not wheel_ki >= 0:
             raise ValueError(f"wheel_ki must be >= 0, got {wheel_ki!r}")
+        self._robot, self._obj, self._settings = robot, obj, settings
+        self._Ts = float(Ts)
+        self._nsub = nsub
+        self._robot_pose = _pose(robot_pose, "robot_pose")
+        self._object_pose = (
+            pose_ahead(self._robot_pose, robot.bumper_offset + 0.5 * obj.size[0])
+            if object_pose is None else _pose(object_pose, "object_pose"))
         self._render = render
         self._width, self._height, self._fps, self._camera = width, height, fps, camera
         self._wheel_ki = float(wheel_ki)
-        self._cache: dict[tuple[RobotSpec, ObjectSpec, MujocoSpec], mujoco.MjModel] = {}
-        self._model: mujoco.MjModel | None = None
-        self._data: mujoco.MjData | None = None
-        self._geo: PlantGeometry | None = None
-        self._scenario: Scenario | None = None
+        self._model = build_model(robot, obj, settings, self._wheel_ki)
+        self._data = mujoco.MjData(self._model)
+        self._geo = _geometry(self._model)
         self._recorder: Recorder | None = None
         self._frames: list[NDArray[np.uint8]] = []
-        self._nsub = 1
+        self._is_reset = False
         self._k = 0
         self._v_set = 0.0
         self._w_set = 0.0
@@ -337,23 +401,17 @@ class MujocoPlant:
     # ------------------------------------------------------------------ properties
     @property
     def model(self) -> mujoco.MjModel:
-        """The compiled model of the current scenario (after :meth:`reset`)."""
-        if self._model is None:
-            raise RuntimeError("call reset() first")
+        """The compiled model."""
         return self._model
 
     @property
     def data(self) -> mujoco.MjData:
-        """The simulation state (after :meth:`reset`); read it, do not step it."""
-        if self._data is None:
-            raise RuntimeError("call reset() first")
+        """The simulation state; read it, do not step it (tests may, after :meth:`reset`)."""
         return self._data
 
     @property
     def geometry(self) -> PlantGeometry:
         """Ids of the model elements the plant uses."""
-        if self._geo is None:
-            raise RuntimeError("call reset() first")
         return self._geo
 
     @property
@@ -366,52 +424,38 @@ class MujocoPlant:
         """Physics steps per control period."""
         return self._nsub
 
+    @property
+    def Ts(self) -> float:
+        """Control period [s]."""
+        return self._Ts
+
     # ------------------------------------------------------------------ protocol
-    def reset(self, scenario: Scenario, robot_pose: ArrayLike,
-              object_pose: ArrayLike) -> Measurement:
-        """Build (or reuse) the model, place robot (at rest) and package, settle the contacts.
+    def reset(self, robot_pose: ArrayLike | None = None,
+              object_pose: ArrayLike | None = None) -> Measurement:
+        """Place robot (at rest) and package, settle the contacts, return the first measurement.
 
-        ``robot_pose`` is the axle centre and heading ``(x, y, θ)``; ``object_pose`` the package
-        centre and heading. The contacts settle for 0.2 s with the wheels servoed to rest; then the
-        clock is set to 0 and the first measurement returned.
+        ``robot_pose`` is the axle centre and heading ``(x, y, θ)``, ``object_pose`` the package
+        centre and heading; None takes the pose given at construction. The contacts settle for
+        0.2 s with the wheels servoed to rest; then the clock is set to 0 and the first
+        measurement returned.
         """
-        rp = np.asarray(robot_pose, dtype=float).reshape(3)
-        op = np.asarray(object_pose, dtype=float).reshape(3)
-        mj = scenario.mujoco
-        ratio = scenario.controller.Ts / mj.timestep
-        nsub = round(ratio)
-        if nsub < 1 or abs(nsub - ratio) > 1e-6 * ratio:
-            raise ValueError(
-                f"controller.Ts ({scenario.controller.Ts}) must be a whole multiple of "
-                f"mujoco.timestep ({mj.timestep})")
-        key = (scenario.robot, scenario.object, scenario.mujoco)
-        model = self._cache.get(key)
-        if model is None:
-            model = build_model(scenario, self._wheel_ki)
-            self._cache[key] = model
-        if model is not self._model:
-            self._close_recorder()
-            self._model = model
-            self._data = mujoco.MjData(model)
-            self._geo = _geometry(model)
+        rp = self._robot_pose if robot_pose is None else _pose(robot_pose, "robot_pose")
+        op = self._object_pose if object_pose is None else _pose(object_pose, "object_pose")
         m, d, g = self._model, self._data, self._geo
-        assert m is not None and d is not None and g is not None
-        self._scenario = scenario
-        self._nsub = nsub
-
         mujoco.mj_resetData(m, d)
-        d.qpos[g.base_qpos:g.base_qpos + 3] = (rp[0], rp[1], scenario.robot.wheel_radius)
+        d.qpos[g.base_qpos:g.base_qpos + 3] = (rp[0], rp[1], self._robot.wheel_radius)
         d.qpos[g.base_qpos + 3:g.base_qpos + 7] = _yaw_quat(rp[2])
         d.qpos[g.package_qpos:g.package_qpos + 3] = op
         d.ctrl[:] = 0.0
         mujoco.mj_forward(m, d)
-        mujoco.mj_step(m, d, nstep=round(_SETTLE_TIME / mj.timestep))
+        mujoco.mj_step(m, d, nstep=round(_SETTLE_TIME / self._settings.timestep))
         d.time = 0.0
         self._k = 0
         self._v_set = 0.0
         self._w_set = 0.0
         self._frames = []
         self._next_frame = 0
+        self._is_reset = True
         if self._render:
             if self._recorder is None:
                 from pushmpc.plants.render import Recorder
@@ -422,17 +466,18 @@ class MujocoPlant:
             self._capture_due(0)
         return self._measure()
 
-    def step(self, v: float, omega: float) -> Measurement:
+    def step(self, command: tuple[float, float]) -> Measurement:
         """Apply the velocity command ``(v, ω)`` [m/s, rad/s] for one control period."""
-        sc, m, d, g = self._scenario, self._model, self._data, self._geo
-        if sc is None or m is None or d is None or g is None:
+        if not self._is_reset:
             raise RuntimeError("call reset() first")
+        v, omega = command
+        v, omega = float(v), float(omega)
         if not (math.isfinite(v) and math.isfinite(omega)):
             raise ValueError(f"command must be finite, got v={v!r}, omega={omega!r}")
-        rb = sc.robot
+        rb, m, d, g = self._robot, self._model, self._data, self._geo
         dt = m.opt.timestep
-        v_t = min(max(float(v), -rb.max_speed), rb.max_speed)
-        w_t = min(max(float(omega), -rb.max_turn_rate), rb.max_turn_rate)
+        v_t = min(max(v, -rb.max_speed), rb.max_speed)
+        w_t = min(max(omega, -rb.max_turn_rate), rb.max_turn_rate)
         dv_max, dw_max = rb.max_accel * dt, rb.max_ang_accel * dt
         half_b_over_r = 0.5 * rb.wheel_separation / rb.wheel_radius
         inv_r = 1.0 / rb.wheel_radius
@@ -465,15 +510,19 @@ class MujocoPlant:
         return self._measure()
 
     def close(self) -> None:
-        """Release the renderer; the plant can be reset again afterwards."""
+        """Release the renderer (safe to call twice); the plant can be reset again afterwards."""
         self._close_recorder()
+
+    def __enter__(self) -> MujocoPlant:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     # ------------------------------------------------------------------ extras
     def contact_force(self) -> float:
         """Sum of the normal forces [N] of the bumper/chassis–package contacts, now."""
         m, d, g = self._model, self._data, self._geo
-        if m is None or d is None or g is None:
-            raise RuntimeError("call reset() first")
         total = 0.0
         f6 = np.zeros(6)
         for i in range(d.ncon):
@@ -487,12 +536,13 @@ class MujocoPlant:
 
     def measure(self) -> Measurement:
         """The current measurement (the same as the last :meth:`step` returned)."""
+        if not self._is_reset:
+            raise RuntimeError("call reset() first")
         return self._measure()
 
     # ------------------------------------------------------------------ internals
     def _measure(self) -> Measurement:
-        sc, d, g = self._scenario, self._data, self._geo
-        assert sc is not None and d is not None and g is not None
+        d, g = self._data, self._geo
         qb = d.qpos[g.base_qpos:g.base_qpos + 7]
         th = _quat_yaw(qb[3:7])
         vel = d.qvel[g.base_qvel:g.base_qvel + 6]
@@ -502,7 +552,7 @@ class MujocoPlant:
         omega = float(rot[2] @ vel[3:6])
         qo = d.qpos[g.package_qpos:g.package_qpos + 3]
         return Measurement(
-            t=self._k * sc.controller.Ts,
+            t=self._k * self._Ts,
             robot_pose=np.array([qb[0], qb[1], th]),
             robot_velocity=np.array([v, omega]),
             object_pose=np.array([qo[0], qo[1], float(wrap_angle(qo[2]))]),
@@ -510,11 +560,10 @@ class MujocoPlant:
 
     def _anti_windup(self) -> None:
         """Clamp each integral servo's error to what the torque limit can use."""
-        sc, d, g = self._scenario, self._data, self._geo
-        assert sc is not None and d is not None and g is not None
         if self._wheel_ki <= 0:
             return
-        lim = sc.mujoco.wheel_torque / self._wheel_ki
+        d, g = self._data, self._geo
+        lim = self._settings.wheel_torque / self._wheel_ki
         for a, q in zip(g.integral_act, g.wheel_qpos, strict=True):
             e = d.act[a] - d.qpos[q]
             if abs(e) > lim:
@@ -522,14 +571,13 @@ class MujocoPlant:
 
     def _frame_substep(self, n: int) -> int:
         """Global physics-step index of frame ``n``."""
-        assert self._scenario is not None and self._model is not None
         if self._fps is None:
             return n * self._nsub
         return round(n / (self._fps * self._model.opt.timestep))
 
     def _capture_due(self, substep: int) -> None:
         rec, d = self._recorder, self._data
-        assert rec is not None and d is not None
+        assert rec is not None
         while self._frame_substep(self._next_frame) <= substep:
             if self._frame_substep(self._next_frame) == substep:
                 self._frames.append(rec.capture(d))

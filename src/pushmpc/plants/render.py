@@ -1,5 +1,14 @@
 """Offscreen rendering of the MuJoCo plant: top-down frames and MP4/GIF video files.
 
+``MujocoPlant(robot, obj, Ts, render=True)`` records a frame per control step (or at ``fps``)
+into ``plant.frames`` through :class:`Recorder`; :func:`write_video` writes them::
+
+    with MujocoPlant(robot, obj, Ts, render=True) as plant:
+        meas = plant.reset()
+        for _ in range(n):
+            meas = plant.step(policy.step(meas).command)
+        write_video(plant.frames, "push.mp4", fps=1 / Ts)
+
 Headless machines render through EGL (``MUJOCO_GL=egl``, Mesa's software llvmpipe when there is no
 GPU: nothing to install); this module sets ``MUJOCO_GL=egl`` when it is unset, before MuJoCo is
 imported. Shadows, reflections, skybox and haze are switched off: 640×480 frames then take about
@@ -44,6 +53,7 @@ class Recorder:
                  margin: float = 1.2, min_span: float = 2.0) -> None:
         self._model = model
         self._renderer = mujoco.Renderer(model, height=height, width=width)
+        self._closed = False
         flags = self._renderer.scene.flags
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                      mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_HAZE):
@@ -96,8 +106,10 @@ class Recorder:
         return self._renderer.render().copy()
 
     def close(self) -> None:
-        """Free the GL context."""
-        self._renderer.close()
+        """Free the GL context (safe to call twice)."""
+        if not self._closed:
+            self._renderer.close()
+            self._closed = True
 
 
 def write_video(frames: Sequence[NDArray[np.uint8]], path: str | Path, fps: float) -> Path:

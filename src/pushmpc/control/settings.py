@@ -1,0 +1,41 @@
+"""Settings of the LTV-MPC (the ``[controller]`` table of a scenario file).
+
+The robot's limits (speed, acceleration, jerk) are not here: they are the robot's
+(:class:`~pushmpc.model.params.RobotParams`) and the controller reads them from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pushmpc._schema import param
+
+__all__ = ["QP_SOLVERS", "MPCSettings"]
+
+#: Selectable QP backends (:mod:`pushmpc.control.solvers`).
+QP_SOLVERS = ("piqp", "clarabel", "osqp")
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Numerical settings of :class:`~pushmpc.control.LTVMPC`; the weights default to the
+    paper's gains."""
+
+    horizon: int = param(20, "prediction horizon p [steps]", lo=2, hi=500)
+    Ts: float = param(0.1, "control period [s]", lo=0.001, hi=2.0)
+    pushing_constraint: bool = param(True, "enforce the pushing (friction-cone) constraint")
+    solver: str = param("piqp", "QP solver backend", choices=QP_SOLVERS)
+    Q: tuple[float, float, float, float, float] = param(
+        (15.0, 20.0, 5.0, 1.0, 1.0), "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
+    terminal_scale: float = param(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)
+    R_u: tuple[float, float, float, float, float, float] = param(
+        (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3), "input weights diag(R_u) on (a, ε, f_c)", lo=0.0,
+        hi=1e8, n=6)
+    R_du: tuple[float, float] = param((0.1, 0.1), "rate weights diag(R_Δu) on (Δa, Δε)",
+                                      lo=0.0, hi=1e8, n=2)
+    slack_weight: float = param(1e4, "L1 penalty on the pushing slacks", lo=0.0, lo_open=True,
+                                hi=1e12)
+    qp_tol: float = param(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
+    max_iter: int = param(4000, "QP solver iteration limit", lo=10, hi=10**6)
+    object_feedback: bool = param(False, "steer the measured object (not the robot) onto the "
+                                  "reference (our extension; the paper tracks the robot)")
