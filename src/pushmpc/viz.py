@@ -15,10 +15,16 @@ from matplotlib.patches import Polygon
 from numpy.typing import ArrayLike
 
 from pushmpc.geometry import box_corners
+from pushmpc.model.params import RobotParams
 
 __all__ = ["plot_lateral", "plot_paths"]
 
 ROBOT_C, OBJECT_C, REF_C = "tab:blue", "tab:red", "goldenrod"
+
+
+def _default_robot_size() -> tuple[float, float]:
+    robot = RobotParams()
+    return robot.body_length, robot.body_width
 
 
 def _outlines(ax: Any, log: dict[str, Any], size: tuple[float, float], robot_len: float,
@@ -34,16 +40,18 @@ def _outlines(ax: Any, log: dict[str, Any], size: tuple[float, float], robot_len
 
 
 def plot_paths(log: dict[str, Any], path: str | Path, *, size: tuple[float, float],
-               title: str = "", robot_size: tuple[float, float] = (0.455, 0.381),
+               title: str = "", robot_size: tuple[float, float] | None = None,
                extra: Sequence[tuple[str, Any]] = ()) -> None:
-    """Robot (blue), object (red) and object reference (yellow) paths in the plane [m]."""
+    """Robot (blue), object (red) and object reference (yellow) paths in the plane [m].
+
+    ``robot_size``: body (length, width) of the outlines (default: :class:`RobotParams`'s)."""
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
     ax.plot(log["ref_obj_x"], log["ref_obj_y"], color=REF_C, lw=2.5, label="reference (object)")
     ax.plot(log["robot_x"], log["robot_y"], color=ROBOT_C, lw=1.2, label="robot")
     ax.plot(log["obj_x"], log["obj_y"], color=OBJECT_C, lw=1.2, label="object")
     for label, xy in extra:
         ax.plot(xy[:, 0], xy[:, 1], ls="--", lw=0.8, label=label)
-    _outlines(ax, log, size, *robot_size)
+    _outlines(ax, log, size, *(robot_size or _default_robot_size()))
     ax.set_aspect("equal", adjustable="datalim")
     _finish(fig, ax, path, "x [m]", "y [m]", title)
 
@@ -72,12 +80,12 @@ def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
 
 def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, float],
                       goal: ArrayLike, *, start: ArrayLike | None = None,
-                      robot_size: tuple[float, float] = (0.455, 0.381),
+                      robot_size: tuple[float, float] | None = None,
                       title: str = "") -> None:
     """The complete manipulation task in the plane [m] (paper's Fig. "manip").
 
-    ``log`` is a :func:`pushmpc.experiments.manipulation.run_complete_manipulation` log (it needs
-    the ``phase`` column). Pushes are drawn solid (robot blue, object red, object reference
+    ``log`` is the log of a goal task (:func:`pushmpc.simulate`; it needs the ``phase``
+    column). Pushes are drawn solid (robot blue, object red, object reference
     yellow), the repositioning manoeuvres dashed (back grey, around purple, approach green).
     Outlines: the object at the start (black), at every push start (red) and at the end (red,
     filled), the goal (green, dashed, with a star and a heading arrow), the robot at every push
@@ -87,6 +95,7 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
 
     from matplotlib.lines import Line2D
 
+    robot_size = robot_size or _default_robot_size()
     phase = np.asarray(log["phase"]).astype(str)
     kinds = np.char.rstrip(phase, "0123456789")
     n = len(phase)

@@ -59,12 +59,14 @@ def write_run(result: SimulationResult, out: Path, extra: dict[str, Any] | None 
     write_log_csv(result.log, out / "log.csv")
     task = result.task
     s = result.summary
+    body = (sc.robot.body_length, sc.robot.body_width)
     if task is not None:
         plot_manipulation(result.log, out / "paths.png", sc.object.size, task.goal,
-                          start=task.start,
+                          start=task.start, robot_size=body,
                           title=f"{sc.name}: final error {s['final_position_error_m'] * 1e3:.1f} "
                                 f"mm, {s['final_orientation_error_deg']:.2f}°")
     else:
         title = (f"{sc.name} — {'with' if sc.controller.pushing_constraint else 'without'} "
                  "constraint")
-        plot_paths(result.log, out / "paths.png", size=sc.object.size, title=title)
+        plot_paths(result.log, out / "paths.png", size=sc.object.size, title=title,
+                   robot_size=body)

@@ -18,10 +18,9 @@ def batched_expm(M: ArrayLike) -> NDArray[np.float64]:
 
     Each matrix is scaled by 2^-s so that its 1-norm is ≤ 0.5, the exponential of the scaled
     matrix is a Taylor polynomial of degree ≤ 14 chosen from the norm (truncation error below
-    double rounding), and the
-    result is squared s times. For the small, well-scaled matrices of the MPC (‖A Ts‖ ≲ 0.3) no
-    squaring is needed and the whole batch costs a handful of batched matmuls — about 2× faster
-    than ``scipy.linalg.expm`` on a batch of 20 7×7 matrices; the tests check agreement with
+    double rounding), and the result is squared s times. For the small, well-scaled matrices of
+    the MPC (‖A Ts‖ ≲ 0.3) no squaring is needed and the whole batch is a handful of batched
+    matmuls instead of one ``scipy.linalg.expm`` call per stage; the tests check agreement with
     SciPy (tests/test_expm.py).
     """
     M = np.asarray(M, dtype=float)

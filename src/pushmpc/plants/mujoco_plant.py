@@ -435,9 +435,10 @@ class MujocoPlant:
         """Place robot (at rest) and package, settle the contacts, return the first measurement.
 
         ``robot_pose`` is the axle centre and heading ``(x, y, θ)``, ``object_pose`` the package
-        centre and heading; None takes the pose given at construction. The contacts settle for
-        0.2 s with the wheels servoed to rest; then the clock is set to 0 and the first
-        measurement returned.
+        centre and heading; None takes the pose given at construction (for the package, the
+        bumper-touching pose resolved then, from the construction-time robot pose). The contacts
+        settle for 0.2 s with the wheels servoed to rest; then the clock is set to 0 and the
+        first measurement returned.
         """
         rp = self._robot_pose if robot_pose is None else _pose(robot_pose, "robot_pose")
         op = self._object_pose if object_pose is None else _pose(object_pose, "object_pose")

@@ -31,9 +31,10 @@ is closed (larger gaps are a real loss of contact)."""
 SNAP_ANGLE = 1e-12
 """A box face within this angle [rad] of the bumper face is snapped flush while touching."""
 
-# A manifold is a plain 11-tuple read through these field indices; it is built a few times per
-# substep, where a typing.NamedTuple costs about 0.3 µs per construction (the benchmark's
-# substep takes about 2 µs), so it stays a tuple (see ``benchmarks/bench_plants.py``).
+# A manifold is a plain 11-tuple read through these field indices. Manifolds and mode results
+# are built 1-3 times per substep, which takes about 2 µs; a typing.NamedTuple costs about
+# 0.3 µs more per construction than a tuple (Python 3.11), and using NamedTuples for both made
+# the benchmark cases of ``benchmarks/bench_plants.py`` 18-34 % slower. Hence plain tuples.
 (M_SEP, M_NPTS, M_NX, M_NY, M_Q1X, M_Q1Y, M_Q2X, M_Q2Y, M_REAR, M_ON_FACE1,
  M_ON_FACE2) = range(11)
 MANIFOLD_FIELDS = ("sep", "npts", "nx", "ny", "q1x", "q1y", "q2x", "q2y", "rear", "on_face1",

@@ -57,8 +57,8 @@ MODE_NAMES = ("separated", "line-stick", "line-slide+", "line-slide-", "point-st
 """Mode names; ``+``/``-`` is the sign of the box's slip along the contact tangent (the normal
 rotated by +90°; on the bumper face, ``+`` is the robot's left)."""
 
-# A mode result is a plain 11-tuple read through these field indices (a typing.NamedTuple costs
-# about 0.3 µs per construction, several per substep: measurably slower, see contact.py).
+# A mode result is a plain 11-tuple read through these field indices (a typing.NamedTuple
+# would be measurably slower: see the note on the manifold's fields in contact.py).
 (R_MODE, R_POINT, R_VX, R_VY, R_WZ, R_SLIP, R_L1N, R_L1T, R_L2N, R_L2T, R_VIOL) = range(11)
 RESULT_FIELDS = ("mode", "point", "vx", "vy", "wz", "slip", "l1n", "l1t", "l2n", "l2t", "viol")
 """Names of a mode result's fields, at the indices ``R_MODE, R_POINT, …``:
