@@ -72,6 +72,7 @@ solve and step wall times [s]; the task phase (``push1`` for a path task); the c
 (a task's, or gap ≤ 5 mm with overlap for a path task); footprint–box clearance [m]."""
 
 _STRING_COLUMNS = ("status", "solver_status", "phase")
+_NO_POSE = np.full(3, np.nan)
 
 
 # ----------------------------------------------------------------------------- composition
@@ -158,9 +159,7 @@ class RunLogger:
         rel = relative_pose(m.robot_pose, m.object_pose)
         gap, overlap = bumper_gap(m.robot_pose, m.object_pose, self.size,
                                   self.robot.bumper_offset, self.robot.bumper_width)
-        od = step.object_reference
-        if od is None:
-            od = (math.nan, math.nan, math.nan)
+        od = step.object_reference if step.object_reference is not None else _NO_POSE
         contact = step.contact
         if contact is None:
             contact = gap <= CONTACT_GAP_TOL and overlap > 0.0

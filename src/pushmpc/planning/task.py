@@ -200,17 +200,17 @@ class ManipulationTask:
                                     self.object.mu_pusher, st.planner, first=self._n_push + 1,
                                     turn=self._turn)
             self._next_face = remaining[0].face
-            repo = plan_repositioning(meas.robot_pose, meas.object_pose, self.size,
-                                      self._next_face, self.robot, st.reposition, t0=t)
-            self._repo = repo
-            self.repositionings.append(repo)
+            planned = plan_repositioning(meas.robot_pose, meas.object_pose, self.size,
+                                         self._next_face, self.robot, st.reposition, t0=t)
+            self._repo = planned
+            self.repositionings.append(planned)
             self._obj_hold = np.asarray(meas.object_pose, dtype=float).copy()
             # A new controller per manoeuvre: LTVMPC caches samples of its reference.
-            self._ctrl = LTVMPC(self._free_settings, self.robot, repo.reference, self._ls,
+            self._ctrl = LTVMPC(self._free_settings, self.robot, planned.reference, self._ls,
                                 self.size, self.object.mu_pusher, self.speed)
             self._ctrl.reset(*cmd)
-            self._ref = repo.reference
-            self._kind = repo.reference.label_at(t)
+            self._ref = planned.reference
+            self._kind = planned.reference.label_at(t)
             contact = self._contact(meas, gap, overlap, self._next_face)
         elif self._kind != "push":
             repo = self._repo

@@ -16,7 +16,7 @@ and ``hc`` (along ``e2 = (-sin psi, cos psi)``).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 __all__ = ["CLOSE_GAP", "GAP_TOL", "MANIFOLD_FIELDS", "NO_CONTACT", "SNAP_ANGLE", "Continuation",
            "Event", "continuation", "manifold"]
@@ -31,12 +31,21 @@ is closed (larger gaps are a real loss of contact)."""
 SNAP_ANGLE = 1e-12
 """A box face within this angle [rad] of the bumper face is snapped flush while touching."""
 
-# A manifold is a plain 11-tuple read through these field indices. Manifolds and mode results
-# are built 1-3 times per substep, which takes about 2 µs; a typing.NamedTuple costs about
-# 0.3 µs more per construction than a tuple (Python 3.11), and using NamedTuples for both made
-# the benchmark cases of ``benchmarks/bench_plants.py`` 18-34 % slower. Hence plain tuples.
-(M_SEP, M_NPTS, M_NX, M_NY, M_Q1X, M_Q1Y, M_Q2X, M_Q2Y, M_REAR, M_ON_FACE1,
- M_ON_FACE2) = range(11)
+# A manifold is a plain 11-tuple read through these field indices (Final, so that type
+# checkers know each field's type). Manifolds and mode results are built several times per
+# substep; typing.NamedTuple made the plant measurably slower (README, "Plants and closed
+# loop"), hence plain tuples.
+M_SEP: Final = 0
+M_NPTS: Final = 1
+M_NX: Final = 2
+M_NY: Final = 3
+M_Q1X: Final = 4
+M_Q1Y: Final = 5
+M_Q2X: Final = 6
+M_Q2Y: Final = 7
+M_REAR: Final = 8
+M_ON_FACE1: Final = 9
+M_ON_FACE2: Final = 10
 MANIFOLD_FIELDS = ("sep", "npts", "nx", "ny", "q1x", "q1y", "q2x", "q2y", "rear", "on_face1",
                    "on_face2")
 """Names of a manifold's fields, at the indices ``M_SEP, M_NPTS, …``:

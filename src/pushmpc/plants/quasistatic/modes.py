@@ -29,6 +29,7 @@ directions matter quasi-statically). Everything is in the robot frame's axes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,16 +51,31 @@ __all__ = ["MODE_NAMES", "RESULT_FIELDS", "SEPARATED_RESULT", "ContactState", "c
            "point_modes", "solve"]
 
 # Contact modes (indices into MODE_NAMES).
-(SEPARATED, LINE_STICK, LINE_SLIDE_P, LINE_SLIDE_N, POINT_STICK, POINT_SLIDE_P,
- POINT_SLIDE_N) = range(7)
+SEPARATED: Final = 0
+LINE_STICK: Final = 1
+LINE_SLIDE_P: Final = 2
+LINE_SLIDE_N: Final = 3
+POINT_STICK: Final = 4
+POINT_SLIDE_P: Final = 5
+POINT_SLIDE_N: Final = 6
 MODE_NAMES = ("separated", "line-stick", "line-slide+", "line-slide-", "point-stick",
               "point-slide+", "point-slide-")
 """Mode names; ``+``/``-`` is the sign of the box's slip along the contact tangent (the normal
 rotated by +90°; on the bumper face, ``+`` is the robot's left)."""
 
-# A mode result is a plain 11-tuple read through these field indices (a typing.NamedTuple
-# would be measurably slower: see the note on the manifold's fields in contact.py).
-(R_MODE, R_POINT, R_VX, R_VY, R_WZ, R_SLIP, R_L1N, R_L1T, R_L2N, R_L2T, R_VIOL) = range(11)
+# A mode result is a plain 11-tuple read through these field indices (plain tuples for the
+# reason given beside the manifold's fields in contact.py).
+R_MODE: Final = 0
+R_POINT: Final = 1
+R_VX: Final = 2
+R_VY: Final = 3
+R_WZ: Final = 4
+R_SLIP: Final = 5
+R_L1N: Final = 6
+R_L1T: Final = 7
+R_L2N: Final = 8
+R_L2T: Final = 9
+R_VIOL: Final = 10
 RESULT_FIELDS = ("mode", "point", "vx", "vy", "wz", "slip", "l1n", "l1t", "l2n", "l2t", "viol")
 """Names of a mode result's fields, at the indices ``R_MODE, R_POINT, …``:
 

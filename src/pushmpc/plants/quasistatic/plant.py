@@ -502,7 +502,7 @@ class QuasiStaticPlant:
     @property
     def contact(self) -> ContactState | None:
         """The contact solution in the last substep (None before the first step)."""
-        if self._last is None:
+        if self._last is None or not self._last_ctx:
             return None
         return self._contact_state(self._last, self._last_ctx)
 
