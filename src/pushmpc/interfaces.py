@@ -36,7 +36,12 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ControlStep", "Measurement", "Plan", "Plant", "Policy", "Status"]
+__all__ = ["ControlStep", "Measurement", "Plan", "Plant", "Policy", "Status", "TaskFailed"]
+
+
+class TaskFailed(RuntimeError):
+    """A run started but could not finish its task (no plan, contact lost beyond recovery, a
+    time limit): the command line exits with code 3 and one line saying why."""
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from pushmpc.interfaces import TaskFailed
+
 __all__ = ["PlanningError"]
 
 
-class PlanningError(ValueError):
+class PlanningError(TaskFailed, ValueError):
     """No plan of the requested shape exists (the message says which quantity failed)."""
 
 

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from pushmpc.control.mpc import LTVMPC
 from pushmpc.control.settings import MPCSettings
 from pushmpc.geometry import bumper_gap, relative_pose
-from pushmpc.interfaces import ControlStep, Measurement, Status
+from pushmpc.interfaces import ControlStep, Measurement, Status, TaskFailed
 from pushmpc.model.limit_surface import LimitSurface
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
@@ -63,11 +63,11 @@ N_PUSHES = 3
 """Pushes of the template plan."""
 
 
-class ContactError(RuntimeError):
+class ContactError(TaskFailed):
     """The approach did not establish the contact with the next face in time."""
 
 
-class TaskTimeoutError(RuntimeError):
+class TaskTimeoutError(TaskFailed):
     """The task did not finish within ``ManipulationSettings.max_duration``."""
 
 
