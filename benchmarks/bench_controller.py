@@ -4,10 +4,14 @@ Run: ``make bench`` or ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_controll
 
 What is timed: the whole controller step of :class:`pushmpc.control.LTVMPC` (predict,
 linearize, discretize, update, solve) on the paper's straight-line study (φ = 0.2 m, pushing
-constraint on, quasi-static plant in closed loop). Beside it, on the same recorded states, a naive
-implementation of the same QP: per-stage ``scipy.linalg.expm`` in a Python loop and a cvxpy
-problem built from scratch every step (solved by cvxpy's default QP solver). BLAS threads are
-pinned to 1. Prints a Markdown table and writes ``benchmarks/results/controller.json``.
+constraint on). The measurements of one closed loop on the quasi-static plant (PIQP) are
+recorded and replayed, in order, to a fresh controller per backend, so every backend sees the
+same states (its own commands and plans evolve from its own solutions). Beside it, on the same
+measurements, the naive implementation of the same QP in ``tests/qp_oracle.py`` (the tests'
+independent oracle): per-stage ``scipy.linalg.expm`` in a Python loop and a dense QP built from
+scratch every step, solved by its own dense interior-point method (``--naive-solver ipm``) or
+handed to cvxpy (``--naive-solver cvxpy``, needs the ``bench`` extra). BLAS threads are pinned
+to 1. Prints a Markdown table and writes ``benchmarks/results/controller.json``.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,136 +29,89 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from pushmpc.control.mpc import LTVMPC, _rk4_rollout
 from pushmpc.experiments.bench import bench_scenario, machine_info
-from pushmpc.experiments.runner import run_closed_loop
-from pushmpc.geometry import relative_pose
-from pushmpc.model.contact import rectangle_grasp_matrix
-from pushmpc.model.robot import B_U, error_jacobians
-from pushmpc.reference import reference_from_scenario
+from pushmpc.interfaces import Measurement
+from pushmpc.scenario import Scenario
+from pushmpc.simulation import make_controller, simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from qp_oracle import oracle_step
 
 
-def naive_step(ctrl: LTVMPC, t: float, robot_pose, object_pose) -> tuple[float, float, float]:
-    """The same QP as ``ctrl.step`` built from scratch with cvxpy. Returns (a, ε, seconds)."""
-    import cvxpy as cp
-    from scipy.linalg import expm
-
-    t0 = time.perf_counter()
-    s, p, Ts = ctrl.s, ctrl.p, ctrl.s.Ts
-    e0 = ctrl.error(t, robot_pose)
-    _, V = ctrl.reference.robot(t + 0.5 * Ts * np.arange(2 * p + 1))
-    Vk = V[0::2]
-    Ut = ctrl.x_prev[ctrl.shift_idx][ctrl.iu] if ctrl.x_prev is not None else np.zeros((p, 2))
-    E = _rk4_rollout(e0, Ut, V, Ts)
-    U = cp.Variable((p, 2))
-    F = cp.Variable((p, 4))
-    X = cp.Variable((p + 1, 5))
-    Sp = cp.Variable((p, 3))
-    Sm = cp.Variable((p, 3))
-    cons = [X[0] == e0, F >= 0, Sp >= 0, Sm >= 0, cp.abs(U[:, 0]) <= s.a_max,
-            cp.abs(U[:, 1]) <= s.eps_max]
-    rel = relative_pose(robot_pose, object_pose)
-    px, py = float(rel[0]), float(rel[1])
-    Lx, Wd = ctrl.object_size
-    lim = 0.5 * (Wd + ctrl.bumper_width) - 0.01
-    W = ctrl.Hv @ rectangle_grasp_matrix(0.0, ctrl.mu, Lx, Wd, min(max(py, -lim), lim),
-                                         ctrl.bumper_width)
-    cost = 0
-    Q, P = np.diag(s.Q), s.terminal_scale * np.diag(s.Q)
-    Ru, Rdu = np.diag(s.R_u[:2]), np.diag(s.R_du)
-    Rf = np.diag(s.R_u[2:])
-    for i in range(p):
-        A, _ = error_jacobians(E[i], Vk[i])
-        M = np.zeros((7, 7))
-        M[:5, :5], M[:5, 5:] = A * Ts, B_U * Ts
-        Em = expm(M)
-        Ad, Bd = Em[:5, :5], Em[:5, 5:]
-        c = E[i + 1] - Ad @ E[i] - Bd @ Ut[i]
-        cons.append(X[i + 1] == Ad @ X[i] + Bd @ U[i] + c)
-        du = U[i] - (ctrl.u_prev if i == 0 else U[i - 1])
-        cons += [cp.abs(du) <= np.array([s.da_max, s.deps_max])]
-        vd, wd = Vk[i + 1, 0], Vk[i + 1, 1]
-        twist = cp.hstack([vd + X[i + 1, 3] - py * (wd + X[i + 1, 4]), px * (wd + X[i + 1, 4]),
-                           wd + X[i + 1, 4]])
-        cons.append(twist - W @ F[i] - Sp[i] + Sm[i] == 0)
-        cost += cp.quad_form(X[i + 1], P if i == p - 1 else Q) + cp.quad_form(U[i], Ru)
-        cost += cp.quad_form(F[i], Rf) + cp.quad_form(du, Rdu)
-        cost += s.slack_weight * cp.sum(Sp[i] + Sm[i])
-    prob = cp.Problem(cp.Minimize(cost), cons)
-    prob.solve(solver=cp.CLARABEL)
-    return float(U.value[0, 0]), float(U.value[0, 1]), time.perf_counter() - t0
+def recorded_measurements(sc: Scenario) -> list[Measurement]:
+    """The measurements of one closed loop of ``sc``, in order."""
+    log = simulate(sc).log
+    return [Measurement(float(log["t"][k]),
+                        np.array([log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k]]),
+                        np.array([log["robot_v"][k], log["robot_omega"][k]]),
+                        np.array([log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k]]))
+            for k in range(len(log["t"]))]
 
 
-def states_for(horizon: int, steps: int):
-    """Closed-loop states (t, robot pose, object pose, command, last input) to time on."""
-    sc = bench_scenario(horizon, "piqp", steps)
-    res = run_closed_loop(sc)
-    return sc, res
+def with_solver(sc: Scenario, solver: str, tol: str) -> Scenario:
+    ctrl = replace(sc.controller, solver=solver)
+    if tol:
+        ctrl = replace(ctrl, qp_tol=float(tol))
+    return replace(sc, controller=ctrl)
+
+
+def backend_row(sc: Scenario, spec: str, meas: list[Measurement]) -> dict:
+    """Replay ``meas`` to a fresh controller with the backend ``spec`` (``name[:tol]``)."""
+    solver, _, tol = spec.partition(":")
+    ctrl = make_controller(with_solver(sc, solver, tol))
+    times, iters, fails = [], [], 0
+    for m in meas:
+        step = ctrl.step(m)
+        times.append(step.step_time * 1e3)
+        iters.append(step.iterations)
+        fails += not step.status.ok
+    st = np.array(times[5:])  # skip warm-up steps
+    return {"horizon": sc.controller.horizon, "implementation": f"pushmpc/{spec}",
+            "median_ms": float(np.median(st)), "p99_ms": float(np.percentile(st, 99)),
+            "iterations_median": float(np.median(iters)), "failures": fails,
+            "steps": len(meas)}
+
+
+def naive_row(sc: Scenario, meas: list[Measurement], n: int, solver: str) -> dict:
+    """The oracle's dense rebuild on the first ``n`` measurements, beside a PIQP controller fed
+    the same ones (the oracle reads the controller's state before each of its steps)."""
+    ctrl = make_controller(sc)
+    times, diffs = [], []
+    for m in meas[:n]:
+        res = oracle_step(ctrl, m, sc.task.speed, solver=solver)
+        step = ctrl.step(m)
+        times.append(res.seconds * 1e3)
+        diffs.append(float(np.abs(np.array(step.inputs) - res.inputs[0]).max()))
+    return {"horizon": sc.controller.horizon, "implementation": f"naive dense rebuild ({solver})",
+            "median_ms": float(np.median(times)), "p99_ms": float(np.percentile(times, 99)),
+            "max_input_difference": float(max(diffs)), "steps": len(times)}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", default="5,10,20,40,80")
-    ap.add_argument("--solvers", default="piqp,clarabel,osqp:1e-4,osqp:1e-3",
-                    help="backend[:eps] list (eps defaults to the scenario's 1e-6)")
+    ap.add_argument("--solvers", default="piqp,clarabel,osqp,osqp:1e-4",
+                    help="backend[:qp_tol] list (qp_tol defaults to the scenario's 1e-6)")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--naive-steps", type=int, default=20)
+    ap.add_argument("--naive-solver", choices=("ipm", "cvxpy"), default="ipm")
     args = ap.parse_args()
     horizons = [int(h) for h in args.horizons.split(",")]
-    solvers = args.solvers.split(",")
     rows = []
     with threadpool_limits(1):
         for p in horizons:
-            sc, base = states_for(p, args.steps)
-            log = base.log
-            for spec in solvers:
-                solver, _, eps = spec.partition(":")
-                sc_s = bench_scenario(p, solver, args.steps)
-                if eps:
-                    sc_s = replace(sc_s, controller=replace(sc_s.controller, eps=float(eps)))
-                ref = reference_from_scenario(sc_s)
-                ctrl = LTVMPC.from_scenario(sc_s, ref)
-                times, fails, iters = [], 0, []
-                for k in range(len(log["t"])):
-                    # replay the recorded closed-loop state: command and last input
-                    ctrl.v_cmd, ctrl.w_cmd = float(log["cmd_v"][k]), float(log["cmd_omega"][k])
-                    if k:
-                        ctrl.u_prev = np.array([log["a"][k - 1], log["eps"][k - 1]])
-                    rp = (log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k])
-                    op = (log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k])
-                    info = ctrl.step(float(log["t"][k]), rp, op)
-                    times.append(info.step_time * 1e3)
-                    iters.append(info.iterations)
-                    fails += info.status != "solved"
-                st = np.array(times[5:])
-                rows.append({"horizon": p, "implementation": f"pushmpc/{spec}",
-                             "median_ms": float(np.median(st)),
-                             "p99_ms": float(np.percentile(st, 99)),
-                             "iterations_median": float(np.median(iters)), "failures": fails})
+            sc = bench_scenario(p, "piqp", args.steps)
+            meas = recorded_measurements(sc)
+            for spec in args.solvers.split(","):
+                rows.append(backend_row(sc, spec, meas))
             if args.naive_steps > 0 and p <= 40:
-                ref = reference_from_scenario(sc)
-                ctrl = LTVMPC.from_scenario(sc, ref)
-                nt, diffs = [], []
-                for k in range(min(args.naive_steps, len(log["t"]))):
-                    ctrl.v_cmd, ctrl.w_cmd = float(log["cmd_v"][k]), float(log["cmd_omega"][k])
-                    if k:
-                        ctrl.u_prev = np.array([log["a"][k - 1], log["eps"][k - 1]])
-                    rp = (log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k])
-                    op = (log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k])
-                    a, e, dt = naive_step(ctrl, float(log["t"][k]), rp, op)
-                    info = ctrl.step(float(log["t"][k]), rp, op)
-                    nt.append(dt * 1e3)
-                    diffs.append(max(abs(a - info.a), abs(e - info.eps)))
-                rows.append({"horizon": p, "implementation": "naive cvxpy rebuild",
-                             "median_ms": float(np.median(nt)),
-                             "p99_ms": float(np.percentile(nt, 99)),
-                             "max_input_difference": float(max(diffs))})
+                rows.append(naive_row(sc, meas, args.naive_steps, args.naive_solver))
     info = machine_info()
     print(f"Machine: {info}; BLAS threads pinned to 1\n")
     print("| p | implementation | median [ms] | p99 [ms] | notes |")
     print("|---|---|---|---|---|")
     for r in rows:
-        note = (f"iters {r['iterations_median']:.0f}, failures {r['failures']}"
+        note = (f"iters {r['iterations_median']:.0f}, failures {r['failures']}/{r['steps']}"
                 if "failures" in r else f"max |Δu₀| vs pushmpc {r['max_input_difference']:.1e}")
         print(f"| {r['horizon']} | {r['implementation']} | {r['median_ms']:.3f} | "
               f"{r['p99_ms']:.3f} | {note} |")

@@ -281,9 +281,10 @@ class LTVMPC:
         xu[self._iu] = self._u_max
         for idx in (self._if, self._isp, self._ism):
             xl[idx.ravel()] = 0.0
-        self.qp = QPData(P_upper, self._q0.copy(), Aeq, self._beq, rate_matrix, self._rate_lo,
-                         self._rate_hi, xl, xu)
-        """The QP as first set up (its equality values and bounds change in place per step)."""
+        self.qp = QPData(P_upper, self._q0.copy(), Aeq.copy(), self._beq.copy(), rate_matrix,
+                         self._rate_lo.copy(), self._rate_hi.copy(), xl, xu)
+        """The QP as first set up: its sparsity is the one every step's update fills in (a copy:
+        the steps' values live in the backend)."""
         self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])

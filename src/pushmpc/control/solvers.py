@@ -57,9 +57,25 @@ def _tag(M: sp.csc_matrix, offset: int) -> sp.csc_matrix:
 
 
 class OSQPBackend:
-    """OSQP ≥ 1.0 (ADMM). Equalities become rows with ``l = u``, bounds identity rows."""
+    """OSQP ≥ 1.0 (ADMM). Equalities become rows with ``l = u``, bounds identity rows.
+
+    ADMM's step size ρ matters on the MPC's QP. With the pushing constraint the QP has
+    *L1-penalised* columns (the slacks: no curvature, a large linear cost ``slack_weight``), which
+    make it LP-like; OSQP's adaptive ρ and its duality-gap test then stall: on the paper's line
+    study (φ = 0.2 m, p = 20, tolerance 1e-6) 251 of 261 steps missed the tolerance in 4000
+    iterations. For such a QP the backend holds ρ at :attr:`LP_RHO` (adaptive ρ off) and stops on
+    the primal and dual residuals alone (``check_dualgap`` off): 0 of 261 steps failed, the
+    same final error as PIQP (0.55 mm), ≈ 850 iterations and ≈ 7 ms per step (PIQP: 11
+    iterations, 0.9 ms). Both changes are needed: either alone still failed on most steps. A QP
+    without such columns (the pushing constraint off) keeps OSQP's defaults, which converge there
+    in ≈ 50 iterations, while the fixed small ρ failed on 399 of its 401 steps.
+    """
 
     name = "osqp"
+
+    LP_RHO = 1e-3
+    """ρ held fixed on a QP with L1-penalised columns (measured: 3e-4 … 1e-3 work, 1e-2
+    is slower, ≥ 0.1 stalls)."""
 
     def __init__(self, qp: QPData, tol: float, max_iter: int) -> None:
         P, q, Aeq, beq, A_in, l_in, u_in, xl, xu = qp.unpack()
@@ -81,10 +97,19 @@ class OSQPBackend:
         self.Ax = stacked.data.copy()
         self.l = np.concatenate([beq, l_in, xl])
         self.u = np.concatenate([beq, u_in, xu])
+        # L1-penalised columns: no curvature (zero column of P) but a linear cost.
+        Pc = P.tocoo()
+        curved = np.zeros(n, dtype=bool)
+        nz = Pc.data != 0.0
+        curved[Pc.row[nz]] = curved[Pc.col[nz]] = True
+        self.lp_like = bool(np.any(~curved & (q != 0.0)))
+        options: dict[str, object] = {}
+        if self.lp_like:
+            options = {"rho": self.LP_RHO, "adaptive_rho": False, "check_dualgap": False}
         self.solver = osqp.OSQP()
         self.solver.setup(P, q, stacked, self.l, self.u, eps_abs=tol, eps_rel=tol,
                           max_iter=max_iter, warm_starting=True, polishing=False, verbose=False,
-                          adaptive_rho=True)
+                          **({"adaptive_rho": True} | options))
 
     def update(self, q: NDArray[np.float64], Aeq_data: NDArray[np.float64],
                beq: NDArray[np.float64], l_in: NDArray[np.float64],
