@@ -77,29 +77,76 @@ class Status(enum.Enum):
         return self in (Status.SOLVED, Status.DONE)
 
 
-@dataclass(frozen=True)
 class Plan:
     """The controller's prediction over its horizon ``p`` (the QP's solution, or the shifted
-    previous plan on a fallback). Stage ``i`` spans ``[t_k + i T_s, t_k + (i+1) T_s)``."""
+    previous plan on a fallback). Stage ``i`` spans ``[t_k + i T_s, t_k + (i+1) T_s)``.
 
-    errors: NDArray[np.float64]
-    """Predicted tracking errors ``e[k], e[k+1], …, e[k+p]`` (p+1, 5): ``(e_x, e_y, e_θ, e_v,
-    e_ω)`` [m, m, rad, m/s, rad/s]; row 0 is the measured error."""
-    inputs: NDArray[np.float64]
-    """Planned inputs ``u[k+i] = (a, ε)`` (p, 2) [m/s², rad/s²]."""
-    forces: NDArray[np.float64]
-    """Planned contact forces ``f_c[k+i] = (f_1R, f_1L, f_2R, f_2L)`` (p, 4) in units of the
-    sliding force ``f_max`` (dimensionless); (p, 0) without the pushing constraint."""
+    Built from the solution vector and its index arrays; the arrays are extracted on first
+    access (a step that nobody inspects pays nothing for its plan).
+    """
+
+    __slots__ = ("_e0", "_errors", "_forces", "_ie", "_if", "_inputs", "_iu", "_x")
+
+    def __init__(self, errors: NDArray[np.float64] | None = None,
+                 inputs: NDArray[np.float64] | None = None,
+                 forces: NDArray[np.float64] | None = None, *,
+                 solution: NDArray[np.float64] | None = None,
+                 index: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]] | None
+                 = None, e0: NDArray[np.float64] | None = None) -> None:
+        self._errors, self._inputs, self._forces = errors, inputs, forces
+        self._x, self._e0 = solution, e0
+        self._ie: NDArray[np.int64] | None = None
+        self._iu: NDArray[np.int64] | None = None
+        self._if: NDArray[np.int64] | None = None
+        if index is not None:
+            self._ie, self._iu, self._if = index
+        if solution is None and (errors is None or inputs is None or forces is None):
+            raise ValueError("Plan needs errors, inputs and forces (or a solution and index)")
+
+    @property
+    def errors(self) -> NDArray[np.float64]:
+        """Predicted tracking errors ``e[k], e[k+1], …, e[k+p]`` (p+1, 5): ``(e_x, e_y, e_θ,
+        e_v, e_ω)`` [m, m, rad, m/s, rad/s]; row 0 is the measured error."""
+        if self._errors is None:
+            assert self._x is not None and self._ie is not None and self._e0 is not None
+            out = np.empty((self._ie.shape[0] + 1, self._ie.shape[1]))
+            out[0] = self._e0
+            out[1:] = self._x[self._ie]
+            self._errors = out
+        return self._errors
+
+    @property
+    def inputs(self) -> NDArray[np.float64]:
+        """Planned inputs ``u[k+i] = (a, ε)`` (p, 2) [m/s², rad/s²]."""
+        if self._inputs is None:
+            assert self._x is not None and self._iu is not None
+            self._inputs = self._x[self._iu]
+        return self._inputs
+
+    @property
+    def forces(self) -> NDArray[np.float64]:
+        """Planned contact forces ``f_c[k+i] = (f_1R, f_1L, f_2R, f_2L)`` (p, 4) in units of the
+        sliding force ``f_max`` (dimensionless); (p, 0) without the pushing constraint."""
+        if self._forces is None:
+            assert self._x is not None and self._if is not None
+            self._forces = self._x[self._if]
+        return self._forces
 
     @property
     def horizon(self) -> int:
         """Number of stages ``p``."""
         return int(self.inputs.shape[0])
 
+    def __repr__(self) -> str:
+        return f"Plan(horizon={self.horizon})"
 
-@dataclass(frozen=True)
+
+@dataclass(slots=True)
 class ControlStep:
-    """A policy's answer to one measurement (see the module docstring for the timing)."""
+    """A policy's answer to one measurement (see the module docstring for the timing).
+
+    A value: treat it as read-only (it is not frozen only because frozen dataclasses are
+    measurably slower to build, and one is built every control step)."""
 
     command: tuple[float, float]
     """``(v, ω)`` to send now, for ``[t_k, t_k + T_s)`` [m/s, rad/s]."""

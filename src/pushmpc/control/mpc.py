@@ -347,10 +347,7 @@ class LTVMPC:
         return self._plan
 
     def _make_plan(self, x: NDArray[np.float64], e0: NDArray[np.float64]) -> Plan:
-        errors = np.empty((self.horizon + 1, NX))
-        errors[0] = e0
-        errors[1:] = x[self._ie]
-        return Plan(errors, x[self._iu], x[self._if])
+        return Plan(solution=x, index=(self._ie, self._iu, self._if), e0=e0)
 
     # ------------------------------------------------------------------ step
     def error(self, t: float, robot_pose: ArrayLike,
