@@ -65,7 +65,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     tmp = _prepare_out(out)
     try:
         with make_plant(sc, render=True) if args.video else make_plant(sc) as plant:
-            res = simulate(sc, plant=plant, progress=True)
+            rec = None
+            if args.mcap:  # keeps each step's plan for run.mcap (and the progress bar)
+                from pushmpc.io_mcap import PlanRecorder
+
+                rec = PlanRecorder.for_scenario(sc)
+            res = simulate(sc, plant=plant, progress=rec if rec is not None else True)
             extra = {}
             if args.video:
                 from pushmpc.plants.render import write_video
@@ -74,6 +79,10 @@ def cmd_run(args: argparse.Namespace) -> int:
                 path = write_video(frames, tmp / "run.mp4", fps=1.0 / sc.controller.Ts)
                 extra["video"] = path.name
         write_run(res, tmp, extra)
+        if rec is not None:
+            from pushmpc.io_mcap import write_mcap
+
+            write_mcap(res.log, tmp / "run.mcap", plans=rec.plans, Ts=sc.controller.Ts)
         _commit_out(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -133,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-constraint", action="store_true",
                    help="switch the pushing constraint off (the paper's baseline)")
     r.add_argument("--video", action="store_true", help="write an MP4/GIF (MuJoCo plant)")
+    r.add_argument("--mcap", action="store_true",
+                   help="also write run.mcap (ROS 2 messages, for Foxglove; extra [mcap])")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("bench", help="controller step time per horizon")
     b.add_argument("--horizons", default="5,10,20,40,80")
