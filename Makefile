@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test lint bench clean ros-deps ros-test
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,7 +27,7 @@ reproduce: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -m "not ros"
 
 lint: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
@@ -37,5 +37,28 @@ lint: $(VENV)/.installed-test
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py
 
+# ROS 1 integration tests: Debian's ROS packages are built for /usr/bin/python3, so they run in
+# a venv of that interpreter that sees its site-packages (README, "ROS, MCAP and Gymnasium").
+ROS_VENV := .venv-ros
+ROS_APT  := ros-core python3-rospy python3-geometry-msgs python3-nav-msgs python3-rosbag \
+            ros-geometry-msgs ros-nav-msgs python3-std-msgs
+
+ros-deps:
+	apt-get update -qq
+	DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $(ROS_APT)
+
+$(ROS_VENV)/.installed: pyproject.toml
+	@/usr/bin/python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+	  { echo "ros-test: /usr/bin/python3 is older than 3.11"; exit 1; }
+	/usr/bin/python3 -m venv --system-site-packages $(ROS_VENV)
+	echo '*' > $(ROS_VENV)/.gitignore
+	$(ROS_VENV)/bin/python -m pip install --quiet -e '.[test,mcap,gym]'
+	touch $@
+
+ros-test: $(ROS_VENV)/.installed
+	@/usr/bin/python3 -c 'import rospy' 2>/dev/null || \
+	  { echo "ros-test: rospy is missing; install it with: make ros-deps"; exit 1; }
+	OPENBLAS_NUM_THREADS=1 $(ROS_VENV)/bin/python -m pytest -q -m ros tests/test_ros.py
+
 clean:
-	rm -rf $(VENV) runs build *.egg-info src/*.egg-info
+	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info

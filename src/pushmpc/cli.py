@@ -156,6 +156,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="shorter paths, fewer offsets")
     rp.add_argument("--plant", choices=("quasistatic", "mujoco"), default="mujoco")
     rp.set_defaults(func=cmd_reproduce)
+    from pushmpc.ros.commands import add_ros_parser  # rospy is imported only when a node runs
+
+    add_ros_parser(sub)
     return p
 
 

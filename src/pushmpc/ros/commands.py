@@ -1,0 +1,152 @@
+"""``pushmpc ros run | sim``: the command-line parsers and their actions (rospy imported only
+when a command runs)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_ros_parser"]
+
+_REMAP_HELP = ("ROS remappings and special arguments may be given anywhere: "
+               "/RosAria/cmd_vel:=/cmd_vel, __name:=NAME, __ns:=NS")
+
+
+def _with_remaps(base: type[argparse.ArgumentParser]) -> type[argparse.ArgumentParser]:
+    """``base`` taking ROS's ``from:=to`` arguments anywhere on the line (into ``remap``)."""
+
+    class RosParser(base):  # type: ignore[misc, valid-type]
+        def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+            argv = list(sys.argv[1:] if args is None else args)
+            ns, extra = super().parse_known_args([a for a in argv if ":=" not in a],
+                                                 namespace)
+            ns.remap = [a for a in argv if ":=" in a]
+            return ns, extra
+
+    return RosParser
+
+
+def add_ros_parser(sub: Any) -> None:
+    """Add the ``ros`` command group to the ``pushmpc`` subparsers ``sub``."""
+    ros = sub.add_parser("ros", help="ROS 1 nodes: the controller and a simulated RosAria")
+    rsub = ros.add_subparsers(dest="ros_cmd", required=True,
+                              parser_class=_with_remaps(type(ros)))
+    r = rsub.add_parser("run", help="run the scenario's policy as a ROS node on RosAria's topics",
+                        epilog=_REMAP_HELP)
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--out", help="output folder (default runs/ros-<name>)")
+    r.add_argument("--stale", type=float, default=0.5,
+                   help="stop the robot when a pose is older than this [s] (default 0.5)")
+    r.add_argument("--mcap", action="store_true", help="also write run.mcap")
+    r.add_argument("--start-timeout", type=float, default=60.0,
+                   help="give up when no poses arrive within this wall time [s]")
+    r.set_defaults(func=cmd_ros_run)
+    s = rsub.add_parser("sim", help="a simulated RosAria and package publisher (a plant)",
+                        epilog=_REMAP_HELP)
+    s.add_argument("scenario", help="scenario TOML file")
+    s.add_argument("--plant", choices=("quasistatic", "mujoco"), help="override the plant")
+    s.add_argument("--out", help="output folder (default runs/ros-sim-<name>)")
+    s.add_argument("--rate", type=float, default=1.0,
+                   help="simulated seconds per wall second; ≠ 1 publishes /clock (default 1)")
+    s.add_argument("--duration", type=float, help="simulated time [s] (default: scenario's)")
+    s.add_argument("--connect-timeout", type=float, default=60.0,
+                   help="wall time to wait for a controller [s]")
+    s.set_defaults(func=cmd_ros_sim)
+
+
+def _remaps(args: argparse.Namespace) -> list[str]:
+    return list(getattr(args, "remap", []))
+
+
+class _Usage(Exception):
+    """Bad input to a ``ros`` command: exit code 2 with one line."""
+
+
+def _usage_errors(func: Any) -> Any:
+    def wrapper(args: argparse.Namespace) -> int:
+        try:
+            return int(func(args))
+        except _Usage as exc:
+            print(f"pushmpc: error: {exc}", file=sys.stderr)
+            return 2
+
+    wrapper.__doc__ = func.__doc__
+    return wrapper
+
+
+def _positive(name: str, value: float | None) -> None:
+    if value is not None and not value > 0:
+        raise _Usage(f"{name}: must be > 0, got {value!r}")
+
+
+def _import_rospy() -> None:
+    try:
+        import rospy  # noqa: F401
+    except ImportError:
+        raise _Usage(
+            "rospy is not importable: install Debian's ROS 1 packages and use a venv made with "
+            "'/usr/bin/python3 -m venv --system-site-packages' (README, 'ROS, MCAP and "
+            "Gymnasium'; make ros-test sets one up)") from None
+
+
+@_usage_errors
+def cmd_ros_run(args: argparse.Namespace) -> int:
+    from pushmpc.interfaces import TaskFailed
+    from pushmpc.scenario import check_scenario, load_scenario
+
+    sc = load_scenario(args.scenario)
+    check_scenario(sc)
+    _positive("--stale", args.stale)
+    _positive("--start-timeout", args.start_timeout)
+    remaps = _remaps(args)
+    _import_rospy()
+    from pushmpc.ros.controller import ControllerOptions, run_controller
+
+    out = Path(args.out) if args.out else Path("runs") / f"ros-{sc.name}"
+    opt = ControllerOptions(stale_limit=args.stale, mcap=args.mcap,
+                            start_timeout=args.start_timeout)
+    try:
+        s = run_controller(sc, out, remaps, opt)
+    except TaskFailed as exc:
+        print(f"pushmpc: task failed: {exc}", file=sys.stderr)
+        return 3
+    except TimeoutError as exc:
+        print(f"pushmpc: error: {exc}", file=sys.stderr)
+        return 1
+    ros = s.get("ros", {})
+    lat = ros.get("latency_ms") or {}
+    nan = float("nan")
+    print(f"{sc.name} (ros): final position error {s.get('final_position_error_m', nan):.4f} m "
+          f"(measured), {ros.get('stale_ticks', 0)} stale ticks, pose→cmd_vel latency median "
+          f"{lat.get('median', nan):.2f} ms / p99 {lat.get('p99', nan):.2f} ms -> {out}")
+    return 0
+
+
+@_usage_errors
+def cmd_ros_sim(args: argparse.Namespace) -> int:
+    from pushmpc.scenario import check_scenario, load_scenario
+
+    sc = load_scenario(args.scenario)
+    check_scenario(sc)
+    _positive("--rate", args.rate)
+    _positive("--duration", args.duration)
+    _positive("--connect-timeout", args.connect_timeout)
+    remaps = _remaps(args)
+    _import_rospy()
+    from pushmpc.ros.sim import SimOptions, run_sim
+
+    out = Path(args.out) if args.out else Path("runs") / f"ros-sim-{sc.name}"
+    opt = SimOptions(rate=args.rate, plant=args.plant, duration=args.duration,
+                     connect_timeout=args.connect_timeout)
+    try:
+        s = run_sim(sc, out, remaps, opt)
+    except TimeoutError as exc:
+        print(f"pushmpc: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"{sc.name} (ros sim, {s['plant']}, rate {s['rate']:g}): true final position error "
+          f"{s['final_position_error_m']:.4f} m, orientation "
+          f"{s['final_orientation_error_deg']:.2f} deg, {s['commands_received']} commands, "
+          f"{s['periods_without_new_command']} periods without a new one -> {out}")
+    return 0

@@ -1,0 +1,310 @@
+"""``pushmpc ros run``: the scenario's policy as a ROS 1 node on RosAria's topics.
+
+Topics (all remappable with ``name:=new``; ``~`` is the node's namespace, ``/pushmpc`` by
+default):
+
+* subscribes ``/RosAria/pose`` (nav_msgs/Odometry: pose in ``odom``, twist ``(v, ω)`` in
+  ``base_link``) and ``/package/pose`` (geometry_msgs/PoseStamped, e.g. motion capture);
+* publishes ``/RosAria/cmd_vel`` (geometry_msgs/Twist: ``linear.x`` = v [m/s], ``angular.z`` =
+  ω [rad/s]), ``~plan`` (nav_msgs/Path: the robot path the plan predicts,
+  :func:`pushmpc.io_mcap.predicted_poses`), ``~reference`` (nav_msgs/Path, latched: the robot
+  reference from now to its end, re-sent when a task switches references), ``~reference_pose``
+  (geometry_msgs/PoseStamped: ξ_d(t_k)), ``~object_reference`` (geometry_msgs/PoseStamped) and
+  ``~status`` (std_msgs/String, one JSON object per tick: state, t, status, phase, error).
+
+Timing. Nothing is sent before both poses have arrived. The control instants are
+``τ_k = τ_0 + k T_s`` on ROS time (``/use_sim_time`` honoured), ``τ_0`` the stamp of the first
+odometry; at each the node waits until both poses are stamped no earlier than ``τ_k − lead``
+(at most until ``τ_k + max_wait``), runs ``policy.step`` on them with ``t = k T_s`` and
+publishes ``step.command`` at once — the command the policy formed at the previous instant, so
+the solve has a whole period (the paper's Algorithm 1, :mod:`pushmpc.interfaces`).
+
+Safety. A zero Twist is published when a pose is older than ``stale_limit`` (default 0.5 s:
+by ROS time against its stamp — its arrival when unstamped — or when none has arrived for
+twice that in wall time, which also catches a ``/clock`` that stopped; the controller's
+velocity state is reset to the measured velocity when fresh poses return), on an exception, on
+SIGINT/SIGTERM, on ROS shutdown and at the end. The node ends when the task is done (goal
+task) or ``duration`` has passed (path task), and writes ``summary.json`` (its own view: the
+measured poses), the log and, with ``mcap``, ``run.mcap``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pushmpc.interfaces import ControlStep, Measurement
+from pushmpc.ros import messages as rm
+from pushmpc.scenario import Scenario
+
+__all__ = ["ControllerOptions", "run_controller"]
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """Options of the controller node (command-line flags of ``pushmpc ros run``)."""
+
+    stale_limit: float = 0.5
+    """A pose older than this stops the robot [s]."""
+    lead: float | None = None
+    """How long before ``τ_k`` a pose may be stamped and still count as fresh [s]
+    (None: ``Ts / 4``)."""
+    max_wait: float | None = None
+    """How long after ``τ_k`` to wait for fresh poses [s] (None: ``Ts / 2``)."""
+    frame: str = "odom"
+    """Frame id of the published plan and references."""
+    node_name: str = "pushmpc"
+    """Default node name (``__name:=`` overrides it)."""
+    mcap: bool = False
+    """Also write ``run.mcap``."""
+    start_timeout: float = 60.0
+    """Give up if the poses have not arrived within this wall time [s]."""
+
+
+class _Latest:
+    """The latest pose messages, their stamps and arrival times (callbacks run in threads)."""
+
+    def __init__(self) -> None:
+        self.cond = threading.Condition()
+        self.odom: tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None = None
+        self.package: tuple[NDArray[np.float64], float, float] | None = None
+
+    @staticmethod
+    def _stamp(header: Any) -> float:
+        import rospy
+
+        s = rm.stamp_seconds(header.stamp)
+        return s if s > 0.0 else rospy.get_time()
+
+    def on_odom(self, msg: Any) -> None:
+        pose, vel = rm.odometry_pose(msg)
+        item = (pose, vel, self._stamp(msg.header), time.perf_counter())
+        with self.cond:
+            self.odom = item
+            self.cond.notify_all()
+
+    def on_package(self, msg: Any) -> None:
+        item = (rm.pose_xytheta(msg), self._stamp(msg.header), time.perf_counter())
+        with self.cond:
+            self.package = item
+            self.cond.notify_all()
+
+
+def _ltv(policy: Any) -> Any:
+    """The path controller inside a policy (itself, or a task's current one)."""
+    return getattr(policy, "controller", policy)
+
+
+def run_controller(sc: Scenario, out: Path, argv: list[str],
+                   options: ControllerOptions | None = None) -> dict[str, Any]:
+    """Run the node until the task ends; write ``out``; return the summary.
+
+    ``argv`` carries ROS remappings (``from:=to``, ``__name:=``, ``__ns:=``, ``_param:=``).
+    Raises :class:`~pushmpc.interfaces.TaskFailed` when the task fails (after stopping the
+    robot and writing the outputs) and ``TimeoutError`` when no poses arrive.
+    """
+    import rospy
+    from geometry_msgs.msg import PoseStamped, Twist
+    from nav_msgs.msg import Odometry
+    from nav_msgs.msg import Path as PathMsg
+    from std_msgs.msg import String
+
+    from pushmpc.io_mcap import predicted_poses
+    from pushmpc.simulation import RunLogger, make_policy
+
+    opt = options or ControllerOptions()
+    Ts = sc.controller.Ts
+    lead = Ts / 4 if opt.lead is None else opt.lead
+    max_wait = Ts / 2 if opt.max_wait is None else opt.max_wait
+    policy = make_policy(sc)
+    goal_task = sc.task.goal is not None
+    if goal_task:
+        max_duration = getattr(getattr(policy, "settings", None), "max_duration", sc.duration)
+        n = round(max_duration / Ts) + 2
+    else:
+        n = round(sc.duration / Ts) + 1
+
+    rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
+    latest = _Latest()
+    cmd_pub = rospy.Publisher("/RosAria/cmd_vel", Twist, queue_size=10)
+    plan_pub = rospy.Publisher("~plan", PathMsg, queue_size=2)
+    ref_pub = rospy.Publisher("~reference", PathMsg, queue_size=1, latch=True)
+    refpose_pub = rospy.Publisher("~reference_pose", PoseStamped, queue_size=2)
+    objref_pub = rospy.Publisher("~object_reference", PoseStamped, queue_size=2)
+    status_pub = rospy.Publisher("~status", String, queue_size=10)
+    rospy.Subscriber("/RosAria/pose", Odometry, latest.on_odom, queue_size=10, tcp_nodelay=True)
+    rospy.Subscriber("/package/pose", PoseStamped, latest.on_package, queue_size=10,
+                     tcp_nodelay=True)
+
+    def stop() -> None:
+        try:
+            cmd_pub.publish(rm.twist(0.0, 0.0))
+        except Exception:
+            pass
+
+    def status(state: str, **fields: Any) -> None:
+        status_pub.publish(String(data=json.dumps({"state": state, **fields})))
+
+    rospy.on_shutdown(stop)
+    old_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    logger = RunLogger(sc.robot, sc.object)
+    plans: list[tuple[float, NDArray[np.float64]]] = []
+    latency: list[float] = []
+    stale_ticks = waited_ticks = 0
+    ref_id: int | None = None
+    error: BaseException | None = None
+    wall0 = time.perf_counter()
+    final_meas: Measurement | None = None
+    try:
+        deadline = time.perf_counter() + opt.start_timeout
+        next_status = 0.0
+        with latest.cond:
+            while latest.odom is None or latest.package is None:
+                if rospy.is_shutdown():
+                    raise KeyboardInterrupt
+                if time.perf_counter() >= next_status:
+                    status("waiting", odometry=latest.odom is not None,
+                           package=latest.package is not None)
+                    next_status = time.perf_counter() + 0.5
+                if time.perf_counter() > deadline:
+                    raise TimeoutError(f"no poses on {rospy.resolve_name('/RosAria/pose')} and "
+                                       f"{rospy.resolve_name('/package/pose')} within "
+                                       f"{opt.start_timeout:.0f} s")
+                latest.cond.wait(0.05)
+            tau0 = latest.odom[2]
+        was_stale = False
+        last_stop = -math.inf
+        for k in range(n):
+            tau = tau0 + k * Ts
+            with latest.cond:
+                while True:
+                    now, wall = rospy.get_time(), time.perf_counter()
+                    assert latest.odom is not None and latest.package is not None
+                    fresh = min(latest.odom[2], latest.package[1]) >= tau - lead
+                    if (fresh and now >= tau - lead) or now >= tau + max_wait:
+                        break
+                    if rospy.is_shutdown():
+                        raise KeyboardInterrupt
+                    silent = wall - max(latest.odom[3], latest.package[2])
+                    if silent > 2 * opt.stale_limit and wall - last_stop >= Ts:
+                        # no poses and ROS time stands still (a stopped /clock): stop, wait
+                        stop()
+                        last_stop, was_stale = wall, True
+                        status("stale", t=k * Ts, wall_age=silent)
+                    latest.cond.wait(0.002)
+                (pose, vel, o_stamp, o_wall), (obj, p_stamp, p_wall) = (latest.odom,
+                                                                        latest.package)
+            waited_ticks += not fresh
+            age = now - min(o_stamp, p_stamp)
+            if age > opt.stale_limit or wall - min(o_wall, p_wall) > 2 * opt.stale_limit:
+                stop()
+                stale_ticks += 1
+                was_stale = True
+                status("stale", t=k * Ts, age=age)
+                continue
+            if was_stale:  # the robot stopped meanwhile: restart from its measured velocity
+                _ltv(policy).reset(float(vel[0]), float(vel[1]))
+                was_stale = False
+            meas = Measurement(t=k * Ts, robot_pose=pose, robot_velocity=vel, object_pose=obj)
+            step: ControlStep = policy.step(meas)
+            last = step.done or k == n - 1
+            cmd_pub.publish(rm.twist(0.0, 0.0) if last else rm.twist(*step.command))
+            latency.append(time.perf_counter() - o_wall)
+            logger.record(meas, step)
+            final_meas = meas
+            stamp = tau0 + k * Ts
+            if step.plan is not None:
+                poses = predicted_poses(pose, step.command, step.plan.inputs, Ts,
+                                        sc.robot.max_speed, sc.robot.max_turn_rate)
+                plans.append((meas.t, poses))
+                plan_pub.publish(rm.path(stamp, poses, opt.frame, Ts))
+            ref = _ltv(policy).reference
+            if id(ref) != ref_id:
+                ref_id = id(ref)
+                t_end = float(getattr(ref, "duration", meas.t + 30.0))
+                ts = meas.t + Ts * np.arange(max(2, min(4000, math.ceil((t_end - meas.t) / Ts)
+                                                        + 1)))
+                xi, _ = ref.robot(ts)
+                ref_pub.publish(rm.path(stamp, xi[:, :3], opt.frame, Ts))
+            refpose_pub.publish(rm.pose_stamped(stamp, step.reference[:3], opt.frame))
+            if step.object_reference is not None and np.all(np.isfinite(step.object_reference)):
+                objref_pub.publish(rm.pose_stamped(stamp, step.object_reference, opt.frame))
+            status("done" if last else "running", t=meas.t, status=step.status.value,
+                   phase=step.phase or "push1", error=[float(e) for e in step.error])
+            if step.done:
+                break
+    except BaseException as exc:
+        stop()
+        error = exc
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        stop()
+        time.sleep(0.05)  # let the zero Twist go out before the connections close
+    summary = _write(sc, out, logger, plans, latency, final_meas, policy,
+                     {"ticks": len(logger) + stale_ticks, "stale_ticks": stale_ticks,
+                      "ticks_without_fresh_poses": waited_ticks,
+                      "use_sim_time": bool(rospy.get_param("/use_sim_time", False)),
+                      "node": rospy.get_name(),
+                      "topics": {"cmd_vel": cmd_pub.resolved_name,
+                                 "pose": rospy.resolve_name("/RosAria/pose"),
+                                 "package": rospy.resolve_name("/package/pose"),
+                                 "plan": plan_pub.resolved_name},
+                      "error": None if error is None else f"{type(error).__name__}: {error}"},
+                     opt, time.perf_counter() - wall0)
+    rospy.signal_shutdown("pushmpc: done" if error is None else "pushmpc: error")
+    if error is not None:
+        raise error
+    return summary
+
+
+def _write(sc: Scenario, out: Path, logger: Any, plans: list[tuple[float, NDArray[np.float64]]],
+           latency: list[float], final: Measurement | None, policy: Any, ros: dict[str, Any],
+           opt: ControllerOptions, wall: float) -> dict[str, Any]:
+    """Write summary.json, log.csv, paths.png (and run.mcap); return the summary."""
+    from pushmpc.experiments.io import json_safe, write_log_csv, write_run
+    from pushmpc.experiments.metrics import summarize
+    from pushmpc.simulation import SimulationResult, task_summary
+
+    out.mkdir(parents=True, exist_ok=True)
+    lat = np.asarray(latency) * 1e3
+    ros["latency_ms"] = ({"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99)),
+                          "n": int(lat.size)} if lat.size else None)
+    extra: dict[str, Any] = {"plant": "ros", "ros": ros}
+    if len(logger) == 0 or final is None:
+        summary = {"scenario": sc.name, "plant": "ros", "steps": 0, "ros": ros}
+        (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+        return summary
+    log = logger.arrays()
+    summary = summarize(log, sc.controller.Ts)
+    from pushmpc.planning.task import ManipulationTask
+
+    if isinstance(policy, ManipulationTask):
+        try:
+            summary.update(task_summary(policy, log, sc.controller.Ts))
+        except Exception as exc:
+            summary["task_summary_error"] = str(exc)
+    if opt.mcap:
+        try:
+            from pushmpc.io_mcap import write_mcap
+
+            write_mcap(log, out / "run.mcap", plans=plans, Ts=sc.controller.Ts)
+            extra["mcap"] = "run.mcap"
+        except ImportError as exc:
+            extra["mcap"] = f"not written: {exc}"
+    res = SimulationResult(sc, log, summary, final, policy, wall)
+    try:
+        write_run(res, out, extra)
+    except ImportError:  # no matplotlib: summary and log only
+        (out / "summary.json").write_text(json.dumps(json_safe({**summary, **extra}),
+                                                     indent=2) + "\n")
+        write_log_csv(log, out / "log.csv")
+    return {"scenario": sc.name, **summary, **extra}

@@ -1,0 +1,253 @@
+"""``pushmpc ros sim``: a simulated RosAria and package publisher driven by the project's plants.
+
+The node publishes ``/RosAria/pose`` (nav_msgs/Odometry, ``odom`` → ``base_link``) and
+``/package/pose`` (geometry_msgs/PoseStamped) every control period and applies the latest
+``/RosAria/cmd_vel`` (geometry_msgs/Twist) to the plant; like RosAria it stops the robot when no
+command has come for ``cmd_timeout`` (0.6 s, RosAria's default). All topic names are
+remappable. The whole loop then runs through a ROS master, as in the paper's simulation.
+
+Timing. At ``t_k`` the node publishes the measurement of ``t_k``; at ``t_{k+1}`` it steps the
+plant over ``[t_k, t_{k+1})`` with the last command received (a command that arrives during
+the period is taken as applied from ``t_k``: the robot is modelled without actuation delay),
+and publishes the next measurement. Stamps are ``T_0 + k T_s``.
+
+* ``rate = 1``: real time; ROS time is wall time (``/use_sim_time`` is set false);
+* ``rate ≠ 1``: ``/use_sim_time`` is set true (start the controller after the simulator) and
+  the node publishes ``/clock`` ``clock_steps`` times per period, at ``rate`` × real time. A
+  plant step that takes longer than its share slows the clock rather than the physics.
+
+The simulator waits until a controller has subscribed to both poses and publishes commands,
+runs ``duration`` of simulated time, then writes ``summary.json`` with the **true** final errors
+(the plant's state against the reference, or the goal) and ``sim_log.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pushmpc.interfaces import Measurement
+from pushmpc.model.robot import wrap_angle
+from pushmpc.ros import messages as rm
+from pushmpc.scenario import Scenario
+
+__all__ = ["SIM_LOG_COLUMNS", "SimOptions", "run_sim", "true_errors"]
+
+SIM_LOG_COLUMNS = ("t", "robot_x", "robot_y", "robot_theta", "robot_v", "robot_omega", "obj_x",
+                   "obj_y", "obj_theta", "cmd_v", "cmd_omega", "cmd_new", "cmd_age")
+"""Columns of ``sim_log.csv``: the plant's true state at ``t``, the command applied during the
+period before it, whether a new command had arrived in that period, and its age [s]."""
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Options of the simulator node (flags of ``pushmpc ros sim``)."""
+
+    rate: float = 1.0
+    """Simulated seconds per wall second (1: real time, no ``/clock``)."""
+    plant: str | None = None
+    """``quasistatic`` or ``mujoco`` (None: the scenario's)."""
+    duration: float | None = None
+    """Simulated time [s] (None: the scenario's ``duration``)."""
+    cmd_timeout: float = 0.6
+    """Stop the robot when the last command is older than this [s] (RosAria's default)."""
+    clock_steps: int = 10
+    """``/clock`` messages per control period when ``rate ≠ 1``."""
+    connect_timeout: float = 60.0
+    """Wall time to wait for a controller [s]."""
+    linger: float = 5.0
+    """Wall time to keep the clock running after the end, until the controller leaves [s]."""
+    frame: str = "odom"
+    child_frame: str = "base_link"
+    node_name: str = "pushmpc_sim"
+
+
+def true_errors(sc: Scenario, t: float, object_pose: np.ndarray) -> dict[str, Any]:
+    """The package's true final errors: against the path reference at ``t``, or the goal."""
+    from pushmpc.simulation import path_reference
+
+    if sc.task.goal is not None:
+        target = np.asarray(sc.task.goal, dtype=float)
+    else:
+        target = path_reference(sc).object(np.array([t]))[0]
+    return {"final_position_error_m": float(np.hypot(*(object_pose[:2] - target[:2]))),
+            "final_orientation_error_deg": float(np.degrees(abs(
+                wrap_angle(object_pose[2] - target[2])))),
+            "target_pose": [float(x) for x in target]}
+
+
+class _Command:
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.value: tuple[float, float] | None = None
+        self.sim_time = -math.inf
+        self.count = 0
+        self.arrivals: list[float] = []  # wall times (perf_counter)
+        self.now = 0.0  # the simulated time, updated by the loop
+
+    def on_cmd(self, msg: Any) -> None:
+        with self.lock:
+            self.value = (float(msg.linear.x), float(msg.angular.z))
+            self.sim_time = self.now
+            self.count += 1
+            self.arrivals.append(time.perf_counter())
+
+
+def _set_sim_time(on: bool) -> None:
+    import rosgraph
+
+    rosgraph.Master("/pushmpc_sim_setup").setParam("/use_sim_time", on)
+
+
+def run_sim(sc: Scenario, out: Path, argv: list[str],
+            options: SimOptions | None = None) -> dict[str, Any]:
+    """Run the simulator node; write ``out``; return the summary."""
+    import rospy
+    from geometry_msgs.msg import PoseStamped, Twist
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from pushmpc.simulation import make_plant
+
+    opt = options or SimOptions()
+    if not (opt.rate > 0 and math.isfinite(opt.rate)):
+        raise ValueError(f"--rate: must be > 0, got {opt.rate!r}")
+    if opt.plant is not None:
+        sc = replace(sc, plant=opt.plant)
+    Ts = sc.controller.Ts
+    duration = sc.duration if opt.duration is None else opt.duration
+    n_steps = round(duration / Ts)
+    sim_time = opt.rate != 1.0
+    _set_sim_time(sim_time)
+    rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
+    cmd = _Command()
+    pose_pub = rospy.Publisher("/RosAria/pose", Odometry, queue_size=10, tcp_nodelay=True)
+    pkg_pub = rospy.Publisher("/package/pose", PoseStamped, queue_size=10, tcp_nodelay=True)
+    clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if sim_time else None
+    cmd_sub = rospy.Subscriber("/RosAria/cmd_vel", Twist, cmd.on_cmd, queue_size=10,
+                               tcp_nodelay=True)
+    T0 = 1.0 if sim_time else time.time()
+
+    def clock(t: float) -> None:
+        cmd.now = t - T0
+        if clock_pub is not None:
+            clock_pub.publish(Clock(clock=rospy.Time.from_sec(t)))
+
+    def publish(m: Measurement) -> float:
+        """Publish both poses; return the wall time at which publishing began."""
+        began = time.perf_counter()
+        stamp = T0 + m.t
+        pose_pub.publish(rm.odometry(stamp, m.robot_pose, m.robot_velocity, opt.frame,
+                                     opt.child_frame))
+        pkg_pub.publish(rm.pose_stamped(stamp, m.object_pose, opt.frame))
+        return began
+
+    rows: list[tuple[Any, ...]] = []
+    published: list[float] = []
+    overruns = timeouts = late = 0
+    wall0 = time.perf_counter()
+    with make_plant(sc) as plant:
+        try:
+            deadline = time.perf_counter() + opt.connect_timeout
+            while (pose_pub.get_num_connections() == 0 or pkg_pub.get_num_connections() == 0
+                   or cmd_sub.get_num_connections() == 0):
+                if time.perf_counter() > deadline:
+                    raise TimeoutError(f"no controller connected to "
+                                       f"{pose_pub.resolved_name} within "
+                                       f"{opt.connect_timeout:.0f} s")
+                clock(T0)
+                time.sleep(0.05)
+            time.sleep(0.3)  # let the controller's subscriptions settle before t = 0
+            meas = plant.reset()
+            clock(T0)
+            if not sim_time:
+                T0 = time.time()
+                cmd.now = 0.0
+            rows.append((meas.t, *meas.robot_pose.tolist(), *meas.robot_velocity.tolist(),
+                         *meas.object_pose.tolist(), math.nan, math.nan, False, math.nan))
+            published.append(publish(meas))
+            n_cmd_before = cmd.count
+            sub = opt.clock_steps if sim_time else 1
+            dt_wall = Ts / sub / opt.rate
+            wall_next = time.time()
+            for k in range(n_steps):
+                for j in range(1, sub + 1):
+                    wall_next += dt_wall
+                    pause = wall_next - time.time()
+                    if pause > 0:
+                        time.sleep(pause)
+                    elif sim_time:
+                        wall_next = time.time()  # behind: slow the clock, do not burst
+                    elif pause < -Ts:
+                        overruns += 1
+                    clock(T0 + k * Ts + j * Ts / sub)
+                with cmd.lock:
+                    value, c_time, n_cmd = cmd.value, cmd.sim_time, cmd.count
+                new = n_cmd > n_cmd_before
+                n_cmd_before = n_cmd
+                late += not new
+                age = (k + 1) * Ts - c_time
+                if value is None or age > opt.cmd_timeout:
+                    timeouts += value is not None
+                    value = (0.0, 0.0)
+                meas = plant.step(value)
+                rows.append((meas.t, *meas.robot_pose.tolist(), *meas.robot_velocity.tolist(),
+                             *meas.object_pose.tolist(), *value, new, age))
+                published.append(publish(meas))
+            end = time.perf_counter() + opt.linger
+            t_end = T0 + n_steps * Ts
+            while cmd_sub.get_num_connections() > 0 and time.perf_counter() < end:
+                t_end += Ts / max(sub, 1)
+                clock(t_end)
+                time.sleep(dt_wall)
+        finally:
+            wall = time.perf_counter() - wall0
+            rospy.signal_shutdown("pushmpc_sim: done")
+    final = rows[-1]
+    obj = np.array(final[6:9], dtype=float)
+    lat = _latencies(published[:-1], cmd.arrivals)
+    summary: dict[str, Any] = {
+        "scenario": sc.name, "plant": sc.plant, "rate": opt.rate, "use_sim_time": sim_time,
+        "duration_s": float(final[0]), "steps": n_steps,
+        **true_errors(sc, float(final[0]), obj),
+        "final_object_pose": [float(x) for x in obj],
+        "final_robot_pose": [float(x) for x in final[1:4]],
+        "commands_received": cmd.count, "periods_without_new_command": late,
+        "command_timeouts": timeouts, "overruns": overruns,
+        "pose_to_cmd_latency_ms": lat, "wall_time_s": wall,
+        "topics": {"pose": pose_pub.resolved_name, "package": pkg_pub.resolved_name,
+                   "cmd_vel": cmd_sub.resolved_name},
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    from pushmpc.experiments.io import json_safe
+
+    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    with (out / "sim_log.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(SIM_LOG_COLUMNS)
+        w.writerows([repr(x) if isinstance(x, float) else str(x) for x in r] for r in rows)
+    return summary
+
+
+def _latencies(published: list[float], arrivals: list[float]) -> dict[str, Any] | None:
+    """For each published measurement, the delay to the first command that arrived after it
+    and before the next measurement [ms]: median, p99 and count."""
+    pub, arr = np.asarray(published), np.asarray(arrivals)
+    if pub.size == 0 or arr.size == 0:
+        return None
+    nxt = np.append(pub[1:], np.inf)
+    idx = np.searchsorted(arr, pub, side="right")
+    ok = idx < arr.size
+    first = arr[np.minimum(idx, arr.size - 1)]
+    d = (first - pub)[ok & (first < nxt)] * 1e3
+    if d.size == 0:
+        return None
+    return {"median": float(np.median(d)), "p99": float(np.percentile(d, 99)), "n": int(d.size)}
