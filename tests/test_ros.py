@@ -112,6 +112,7 @@ def test_line_task_through_the_master(ros, tmp_path):
     assert max(abs(m.linear.x) for _, m in cmds) > 0.1
     # With every command on time the loop through ROS is pushmpc.simulate's loop.
     rows = list(csv.DictReader((tmp_path / "sim" / "sim_log.csv").open()))
+    print(f"periods without a new command: {s['periods_without_new_command']}")
     if s["periods_without_new_command"] == 0:
         ref = pushmpc.simulate(pushmpc.load_scenario(scen)).log
         x = np.array([[float(r["obj_x"]), float(r["obj_y"])] for r in rows])
