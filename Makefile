@@ -36,6 +36,9 @@ lint: $(VENV)/.installed-test
 
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py
+	@if $(BIN)/python -c "import acados" 2>/dev/null; then \
+		OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_vs_acados.py; \
+	else echo "acados not installed (pip install -e '.[acados]'): skipping bench_vs_acados"; fi
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info src/*.egg-info

@@ -173,6 +173,8 @@ class LTVMPC:
         self._du_max = np.array([robot.max_jerk * Ts, robot.max_ang_jerk * Ts])
         self._Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
         self._cache_n = 0
+        self.last_model: tuple[NDArray[np.float64], ...] | None = None
+        """The last step's LTV model ``(A_d, B_d, c)`` over the horizon (diagnostics)."""
         self._cache_xi = self._cache_v = np.empty((0, NX))
         self._build()
         self.reset()
@@ -374,6 +376,24 @@ class LTVMPC:
         xi = np.array([r[0], r[1], r[2], self._v_cmd, self._w_cmd])
         return tracking_error(xi, xi_d)
 
+    def pushing_rows(self, robot_pose: ArrayLike,
+                     object_pose: ArrayLike) -> tuple[NDArray[np.float64], float]:
+        """The pushing constraint's force matrix ``W`` (3×4) and the object's ``p_y`` in Σ_r.
+
+        Rows: forward (``v − ω p_y = W₀f``), turn (``ω = W₂f``) and their consequence
+        ``(W₁ − p_x W₂) f = 0``, which involves f alone (f = 0 satisfies it: no slack needed);
+        ``W = H G_r`` with the line-contact grasp matrix at the measured ``p_y`` (clamped to
+        the bumper).
+        """
+        rel = relative_pose(robot_pose, object_pose)
+        px, py = float(rel[0]), float(rel[1])
+        L, Wd = self.object_size
+        lim = 0.5 * (Wd + self.bumper_width) - 0.01
+        py_g = min(max(py, -lim), lim)
+        Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
+        W = self._Hv @ Gr
+        return np.array([W[0], W[1] - px * W[2], W[2]]), py
+
     def step(self, measurement: Measurement) -> ControlStep:
         """One pass of Algorithm 1 at ``measurement.t``.
 
@@ -399,6 +419,7 @@ class LTVMPC:
         Ac, _ = error_jacobians(E[:-1], Vk[:-1])
         Ad, Bd = discretize(Ac, B_U, Ts)
         cvec = E[1:] - np.einsum("pij,pj->pi", Ad, E[:-1]) - np.einsum("pij,pj->pi", Bd, U_tilde)
+        self.last_model = (Ad, Bd, cvec)
 
         # update the QP in place
         Ax = self._Aeq_data
@@ -408,16 +429,7 @@ class LTVMPC:
         beq[self._r_dyn] = cvec
         beq[self._r_dyn[0]] += Ad[0] @ e0
         if self.pushing_constraint:
-            rel = relative_pose(robot_pose, object_pose)
-            px, py = float(rel[0]), float(rel[1])
-            L, Wd = self.object_size
-            lim = 0.5 * (Wd + self.bumper_width) - 0.01
-            py_g = min(max(py, -lim), lim)
-            Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
-            W = self._Hv @ Gr
-            # rows: forward (v − ω p_y = W₀f), turn (ω = W₂f), and their consequence
-            # W₁f = p_x W₂f, which involves f alone (f = 0 satisfies it: no slack needed).
-            W = np.array([W[0], W[1] - px * W[2], W[2]])
+            W, py = self.pushing_rows(robot_pose, object_pose)
             Me = np.array([[1.0, -py], [0.0, 0.0], [0.0, 1.0]])
             Ax[self._ix_Me] = np.tile(Me.ravel(), p)
             Ax[self._ix_W] = np.tile((-W).ravel(), p)
