@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
 from pushmpc.control.settings import MPCSettings
-from pushmpc.control.solvers import QPData, make_backend
+from pushmpc.control.solvers import QPData, QPSolution, make_backend
 from pushmpc.geometry import relative_pose
 from pushmpc.interfaces import ControlStep, Measurement, Plan, Status
 from pushmpc.model.contact import rectangle_grasp_matrix
@@ -286,7 +286,26 @@ class LTVMPC:
         self.qp = QPData(P_upper, self._q0.copy(), Aeq, self._beq, rate_matrix, self._rate_lo,
                          self._rate_hi, xl, xu)
         """The QP as first set up (its equality values and bounds change in place per step)."""
-        self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
+        self._structured = s.solver == "riccati"
+        if self._structured:
+            from pushmpc.control.structured import RiccatiBackend, StageLayout
+
+            def _c(x: ArrayLike) -> NDArray[np.float64]:
+                return np.ascontiguousarray(x, dtype=float)
+
+            empty = np.zeros(0, dtype=np.int64)
+            layout = StageLayout(
+                p, c, _c(s.Q), _c(s.terminal_scale * np.asarray(s.Q)), _c(Ru[:NU]),
+                _c(Ru[NU:NU + NF]), _c(s.R_du), float(s.slack_weight), _c(self._u_max),
+                _c(self._du_max), self._ix_Ad, self._ix_Bd, self._ix_Me if c else empty,
+                self._ix_W if c else empty, self._r_dyn, self._r_push if c else empty,
+                self._r_rate)
+            self.backend = RiccatiBackend(self.qp, s.qp_tol, s.max_iter, layout)
+            self._Ad = np.zeros((p, NX, NX))
+            self._Bd = np.zeros((p, NX, NU))
+            self._cv = np.zeros((p, NX))
+        else:
+            self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])
         self._shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
@@ -413,6 +432,9 @@ class LTVMPC:
         # predict with the shifted previous solution
         x_shift = self._x_prev[self._shift_idx] if self._x_prev is not None else None
         U_tilde = x_shift[self._iu] if x_shift is not None else np.zeros((p, NU))
+        if self._structured:
+            sol = self._solve_structured(e0, U_tilde, V, robot_pose, object_pose, x_shift)
+            return self._finish(sol, t_start, command, xi_d, e0, x_shift, self._solve_time)
         E = _rk4_rollout(e0, U_tilde, V, Ts)
 
         # linearize + discretize (batched)
@@ -444,7 +466,39 @@ class LTVMPC:
         self.backend.update(q, Ax, beq, self._rate_lo, self._rate_hi)
         sol = self.backend.solve(x_shift)
         solve_time = time.perf_counter() - t_solve
+        return self._finish(sol, t_start, command, xi_d, e0, x_shift, solve_time)
 
+    def _solve_structured(self, e0: NDArray[np.float64], U_tilde: NDArray[np.float64],
+                          V: NDArray[np.float64], robot_pose: ArrayLike,
+                          object_pose: ArrayLike, x_shift: NDArray[np.float64] | None,
+                          ) -> QPSolution:
+        """Predict, linearize, discretize (compiled) and solve stage-wise (riccati)."""
+        from pushmpc.control.kernels import linearize
+
+        Ad, Bd, cvec = self._Ad, self._Bd, self._cv
+        linearize(e0, np.ascontiguousarray(U_tilde), np.ascontiguousarray(V),
+                  self.settings.Ts, Ad, Bd, cvec)
+        self.last_model = (Ad, Bd, cvec)
+        backend = self.backend
+        if self.pushing_constraint:
+            W, py = self.pushing_rows(robot_pose, object_pose)
+            vd, wd = V[2::2, 0], V[2::2, 1]
+            bp = np.zeros((self.horizon, NS))
+            bp[:, 0] = py * wd - vd
+            bp[:, 2] = -wd
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev, W, py, bp)  # type: ignore
+        else:
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev)  # type: ignore[union-attr]
+        t_solve = time.perf_counter()
+        sol = backend.solve(x_shift)
+        self._solve_time = time.perf_counter() - t_solve
+        return sol
+
+    def _finish(self, sol: QPSolution, t_start: float, command: tuple[float, float],
+                xi_d: NDArray[np.float64], e0: NDArray[np.float64],
+                x_shift: NDArray[np.float64] | None, solve_time: float) -> ControlStep:
+        """Apply the solution (or a fallback), advance the command, wrap the result."""
+        p, Ts = self.horizon, self.settings.Ts
         a_max, eps_max = float(self._u_max[0]), float(self._u_max[1])
         plan: Plan | None
         if sol.ok and sol.x is not None:

@@ -13,7 +13,7 @@ from pushmpc._schema import param
 __all__ = ["QP_SOLVERS", "MPCSettings"]
 
 #: Selectable QP backends (:mod:`pushmpc.control.solvers`).
-QP_SOLVERS = ("piqp", "clarabel", "osqp")
+QP_SOLVERS = ("piqp", "clarabel", "osqp", "riccati")
 
 
 @dataclass(frozen=True)

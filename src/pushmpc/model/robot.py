@@ -15,6 +15,8 @@ Every function broadcasts over leading dimensions: ``e`` may have shape ``(..., 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -58,6 +60,14 @@ def tracking_error(xi: ArrayLike, xi_d: ArrayLike) -> NDArray[np.float64]:
     """
     xi = np.asarray(xi, dtype=float)
     xi_d = np.asarray(xi_d, dtype=float)
+    if xi.shape == (5,) and xi_d.shape == (5,):
+        # one state (the controller's every step): scalar math, the same operations
+        x, y, th, v, w = xi.tolist()
+        xd, yd, thd, vd, wd = xi_d.tolist()
+        dx, dy = x - xd, y - yd
+        cd, sd = math.cos(thd), math.sin(thd)
+        dth = math.pi - (math.pi - (th - thd)) % (2.0 * math.pi)
+        return np.array([cd * dx + sd * dy, -sd * dx + cd * dy, dth, v - vd, w - wd])
     d = xi - xi_d
     c, s = np.cos(xi_d[..., 2]), np.sin(xi_d[..., 2])
     ex = c * d[..., 0] + s * d[..., 1]
