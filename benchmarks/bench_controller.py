@@ -13,6 +13,7 @@ pinned to 1. Prints a Markdown table and writes ``benchmarks/results/controller.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import time
@@ -27,38 +28,33 @@ from threadpoolctl import threadpool_limits
 
 from pushmpc.control.mpc import LTVMPC, _rk4_rollout
 from pushmpc.experiments.bench import bench_scenario, machine_info
-from pushmpc.experiments.runner import run_closed_loop
-from pushmpc.geometry import relative_pose
-from pushmpc.model.contact import rectangle_grasp_matrix
+from pushmpc.interfaces import Measurement
 from pushmpc.model.robot import B_U, error_jacobians
-from pushmpc.reference import reference_from_scenario
+from pushmpc.simulation import make_controller, simulate
 
 
-def naive_step(ctrl: LTVMPC, t: float, robot_pose, object_pose) -> tuple[float, float, float]:
+def naive_step(ctrl: LTVMPC, m: Measurement) -> tuple[float, float, float]:
     """The same QP as ``ctrl.step`` built from scratch with cvxpy. Returns (a, ε, seconds)."""
     import cvxpy as cp
     from scipy.linalg import expm
 
     t0 = time.perf_counter()
-    s, p, Ts = ctrl.s, ctrl.p, ctrl.s.Ts
-    e0 = ctrl.error(t, robot_pose)
-    _, V = ctrl.reference.robot(t + 0.5 * Ts * np.arange(2 * p + 1))
+    s, p, Ts, rb = ctrl.settings, ctrl.horizon, ctrl.settings.Ts, ctrl.robot
+    e0 = ctrl.error(m.t, m.robot_pose)
+    _, V = ctrl.reference.robot(m.t + 0.5 * Ts * np.arange(2 * p + 1))
     Vk = V[0::2]
-    Ut = ctrl.x_prev[ctrl.shift_idx][ctrl.iu] if ctrl.x_prev is not None else np.zeros((p, 2))
+    Ut = (ctrl._x_prev[ctrl._shift_idx][ctrl._iu] if ctrl._x_prev is not None
+          else np.zeros((p, 2)))
+    u_prev = ctrl._u_prev
     E = _rk4_rollout(e0, Ut, V, Ts)
     U = cp.Variable((p, 2))
     F = cp.Variable((p, 4))
     X = cp.Variable((p + 1, 5))
-    Sp = cp.Variable((p, 3))
-    Sm = cp.Variable((p, 3))
-    cons = [X[0] == e0, F >= 0, Sp >= 0, Sm >= 0, cp.abs(U[:, 0]) <= s.a_max,
-            cp.abs(U[:, 1]) <= s.eps_max]
-    rel = relative_pose(robot_pose, object_pose)
-    px, py = float(rel[0]), float(rel[1])
-    Lx, Wd = ctrl.object_size
-    lim = 0.5 * (Wd + ctrl.bumper_width) - 0.01
-    W = ctrl.Hv @ rectangle_grasp_matrix(0.0, ctrl.mu, Lx, Wd, min(max(py, -lim), lim),
-                                         ctrl.bumper_width)
+    Sp = cp.Variable((p, 2))
+    Sm = cp.Variable((p, 2))
+    cons = [X[0] == e0, F >= 0, Sp >= 0, Sm >= 0, cp.abs(U[:, 0]) <= rb.max_accel,
+            cp.abs(U[:, 1]) <= rb.max_ang_accel]
+    W, py = ctrl.pushing_rows(m.robot_pose, m.object_pose)
     cost = 0
     Q, P = np.diag(s.Q), s.terminal_scale * np.diag(s.Q)
     Ru, Rdu = np.diag(s.R_u[:2]), np.diag(s.R_du)
@@ -71,12 +67,12 @@ def naive_step(ctrl: LTVMPC, t: float, robot_pose, object_pose) -> tuple[float, 
         Ad, Bd = Em[:5, :5], Em[:5, 5:]
         c = E[i + 1] - Ad @ E[i] - Bd @ Ut[i]
         cons.append(X[i + 1] == Ad @ X[i] + Bd @ U[i] + c)
-        du = U[i] - (ctrl.u_prev if i == 0 else U[i - 1])
-        cons += [cp.abs(du) <= np.array([s.da_max, s.deps_max])]
+        du = U[i] - (u_prev if i == 0 else U[i - 1])
+        cons += [cp.abs(du) <= np.array([rb.max_jerk * Ts, rb.max_ang_jerk * Ts])]
         vd, wd = Vk[i + 1, 0], Vk[i + 1, 1]
-        twist = cp.hstack([vd + X[i + 1, 3] - py * (wd + X[i + 1, 4]), px * (wd + X[i + 1, 4]),
-                           wd + X[i + 1, 4]])
-        cons.append(twist - W @ F[i] - Sp[i] + Sm[i] == 0)
+        v, w = vd + X[i + 1, 3], wd + X[i + 1, 4]
+        cons += [v - py * w - W[0] @ F[i] - Sp[i, 0] + Sm[i, 0] == 0, W[1] @ F[i] == 0,
+                 w - W[2] @ F[i] - Sp[i, 1] + Sm[i, 1] == 0]
         cost += cp.quad_form(X[i + 1], P if i == p - 1 else Q) + cp.quad_form(U[i], Ru)
         cost += cp.quad_form(F[i], Rf) + cp.quad_form(du, Rdu)
         cost += s.slack_weight * cp.sum(Sp[i] + Sm[i])
@@ -85,18 +81,21 @@ def naive_step(ctrl: LTVMPC, t: float, robot_pose, object_pose) -> tuple[float, 
     return float(U.value[0, 0]), float(U.value[0, 1]), time.perf_counter() - t0
 
 
-def states_for(horizon: int, steps: int):
-    """Closed-loop states (t, robot pose, object pose, command, last input) to time on."""
-    sc = bench_scenario(horizon, "piqp", steps)
-    res = run_closed_loop(sc)
-    return sc, res
+def _replay(ctrl: LTVMPC, log, k: int) -> Measurement:
+    """Put the recorded closed-loop state k (command, last input) into ``ctrl``."""
+    ctrl._v_cmd, ctrl._w_cmd = float(log["cmd_v"][k]), float(log["cmd_omega"][k])
+    ctrl._u_prev = np.array([log["a"][k - 1], log["eps"][k - 1]]) if k else np.zeros(2)
+    return Measurement(float(log["t"][k]),
+                       np.array([log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k]]),
+                       np.zeros(2),
+                       np.array([log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k]]))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", default="5,10,20,40,80")
-    ap.add_argument("--solvers", default="piqp,clarabel,osqp:1e-4,osqp:1e-3",
-                    help="backend[:eps] list (eps defaults to the scenario's 1e-6)")
+    ap.add_argument("--solvers", default="riccati,piqp,clarabel,osqp:1e-4,osqp:1e-3",
+                    help="backend[:tol] list (tol defaults to the scenario's 1e-6)")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--naive-steps", type=int, default=20)
     args = ap.parse_args()
@@ -105,46 +104,32 @@ def main() -> None:
     rows = []
     with threadpool_limits(1):
         for p in horizons:
-            sc, base = states_for(p, args.steps)
-            log = base.log
+            sc = bench_scenario(p, "piqp", args.steps)
+            log = simulate(sc).log
             for spec in solvers:
-                solver, _, eps = spec.partition(":")
-                sc_s = bench_scenario(p, solver, args.steps)
-                if eps:
-                    sc_s = replace(sc_s, controller=replace(sc_s.controller, eps=float(eps)))
-                ref = reference_from_scenario(sc_s)
-                ctrl = LTVMPC.from_scenario(sc_s, ref)
+                solver, _, tol = spec.partition(":")
+                c = replace(sc.controller, solver=solver, **({"qp_tol": float(tol)} if tol else {}))
+                ctrl = make_controller(sc.with_(controller=c))
                 times, fails, iters = [], 0, []
                 for k in range(len(log["t"])):
-                    # replay the recorded closed-loop state: command and last input
-                    ctrl.v_cmd, ctrl.w_cmd = float(log["cmd_v"][k]), float(log["cmd_omega"][k])
-                    if k:
-                        ctrl.u_prev = np.array([log["a"][k - 1], log["eps"][k - 1]])
-                    rp = (log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k])
-                    op = (log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k])
-                    info = ctrl.step(float(log["t"][k]), rp, op)
+                    info = ctrl.step(_replay(ctrl, log, k))
                     times.append(info.step_time * 1e3)
                     iters.append(info.iterations)
-                    fails += info.status != "solved"
+                    fails += not info.status.ok
                 st = np.array(times[5:])
                 rows.append({"horizon": p, "implementation": f"pushmpc/{spec}",
                              "median_ms": float(np.median(st)),
                              "p99_ms": float(np.percentile(st, 99)),
                              "iterations_median": float(np.median(iters)), "failures": fails})
-            if args.naive_steps > 0 and p <= 40:
-                ref = reference_from_scenario(sc)
-                ctrl = LTVMPC.from_scenario(sc, ref)
+            if args.naive_steps > 0 and p <= 40 and importlib.util.find_spec("cvxpy"):
+                ctrl = make_controller(sc)
                 nt, diffs = [], []
                 for k in range(min(args.naive_steps, len(log["t"]))):
-                    ctrl.v_cmd, ctrl.w_cmd = float(log["cmd_v"][k]), float(log["cmd_omega"][k])
-                    if k:
-                        ctrl.u_prev = np.array([log["a"][k - 1], log["eps"][k - 1]])
-                    rp = (log["robot_x"][k], log["robot_y"][k], log["robot_theta"][k])
-                    op = (log["obj_x"][k], log["obj_y"][k], log["obj_theta"][k])
-                    a, e, dt = naive_step(ctrl, float(log["t"][k]), rp, op)
-                    info = ctrl.step(float(log["t"][k]), rp, op)
+                    m = _replay(ctrl, log, k)
+                    a, e, dt = naive_step(ctrl, m)
+                    info = ctrl.step(m)
                     nt.append(dt * 1e3)
-                    diffs.append(max(abs(a - info.a), abs(e - info.eps)))
+                    diffs.append(max(abs(a - info.inputs[0]), abs(e - info.inputs[1])))
                 rows.append({"horizon": p, "implementation": "naive cvxpy rebuild",
                              "median_ms": float(np.median(nt)),
                              "p99_ms": float(np.percentile(nt, 99)),

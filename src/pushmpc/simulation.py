@@ -34,7 +34,7 @@ from pushmpc.geometry import bumper_gap, pose_ahead, relative_pose
 from pushmpc.interfaces import ControlStep, Measurement, Plant, Policy
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
-from pushmpc.planning.footprint import footprint_clearance
+from pushmpc.planning.footprint import robot_footprint
 from pushmpc.planning.pushes import PushAction
 from pushmpc.planning.task import ManipulationSettings, ManipulationTask
 from pushmpc.plants import create_plant
@@ -163,12 +163,12 @@ class RunLogger:
         contact = step.contact
         if contact is None:
             contact = gap <= CONTACT_GAP_TOL and overlap > 0.0
-        clearance = footprint_clearance(m.robot_pose, m.object_pose, self.size, self.robot)
+        # the footprint clearance is computed for all rows at once in arrays()
         self._rows.append((
             m.t, *m.robot_pose, *m.robot_velocity, *m.object_pose, *step.reference, *od, *rel,
             gap, overlap, *step.error, *step.command, *step.inputs, *step.forces,
             step.status.value, step.solver_status, step.iterations, step.push_slack,
-            step.solve_time, step.step_time, step.phase or "push1", bool(contact), clearance))
+            step.solve_time, step.step_time, step.phase or "push1", bool(contact), 0.0))
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -186,7 +186,47 @@ class RunLogger:
                 out[name] = np.asarray(values, dtype=np.int64)
             else:
                 out[name] = np.asarray(values, dtype=float)
+        if self._rows:
+            out["clearance"] = _clearances(
+                np.stack([out["robot_x"], out["robot_y"], out["robot_theta"]], axis=1),
+                np.stack([out["obj_x"], out["obj_y"], out["obj_theta"]], axis=1), self.size,
+                self.robot)
         return out
+
+
+def _clearances(robot: NDArray[np.float64], obj: NDArray[np.float64], size: tuple[float, float],
+                params: RobotParams) -> NDArray[np.float64]:
+    """:func:`~pushmpc.planning.footprint.footprint_clearance` for N pose pairs at once (the
+    same separating-axis test and point–edge distances, batched; the tests compare them)."""
+    c, s = np.cos(robot[:, 2]), np.sin(robot[:, 2])
+    fp = robot_footprint(params)
+    P = np.empty((len(robot), 4, 2))
+    P[..., 0] = fp[None, :, 0] * c[:, None] - fp[None, :, 1] * s[:, None] + robot[:, None, 0]
+    P[..., 1] = fp[None, :, 0] * s[:, None] + fp[None, :, 1] * c[:, None] + robot[:, None, 1]
+    local = 0.5 * np.array([[-size[0], -size[1]], [size[0], -size[1]], [size[0], size[1]],
+                            [-size[0], size[1]]])
+    co, so = np.cos(obj[:, 2]), np.sin(obj[:, 2])
+    Q = np.empty_like(P)
+    Q[..., 0] = local[None, :, 0] * co[:, None] - local[None, :, 1] * so[:, None] + obj[:, None, 0]
+    Q[..., 1] = local[None, :, 0] * so[:, None] + local[None, :, 1] * co[:, None] + obj[:, None, 1]
+    separated = np.zeros(len(robot), dtype=bool)
+    for A in (P, Q):
+        edges = np.roll(A, -1, axis=1) - A
+        normals = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)
+        pa = np.einsum("nkd,njd->nkj", P, normals)
+        qa = np.einsum("nkd,njd->nkj", Q, normals)
+        separated |= ((pa.max(axis=1) < qa.min(axis=1))
+                      | (qa.max(axis=1) < pa.min(axis=1))).any(axis=1)
+
+    def point_edges(pts: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.float64]:
+        ab = np.roll(poly, -1, axis=1) - poly
+        ap = pts[:, :, None, :] - poly[:, None, :, :]
+        tt = np.clip((ap * ab[:, None]).sum(-1) / (ab * ab).sum(-1)[:, None], 0.0, 1.0)
+        diff = ap - tt[..., None] * ab[:, None]
+        return np.sqrt((diff**2).sum(-1)).min(axis=(1, 2))
+
+    d = np.minimum(point_edges(P, Q), point_edges(Q, P))
+    return np.where(separated, d, 0.0)
 
 
 # ----------------------------------------------------------------------------- driver

@@ -24,7 +24,8 @@ class MPCSettings:
     horizon: int = param(20, "prediction horizon p [steps]", lo=2, hi=500)
     Ts: float = param(0.1, "control period [s]", lo=0.001, hi=2.0)
     pushing_constraint: bool = param(True, "enforce the pushing (friction-cone) constraint")
-    solver: str = param("piqp", "QP solver backend", choices=QP_SOLVERS)
+    solver: str = param("riccati", "QP solver backend (riccati: compiled stage-wise interior "
+                        "point; piqp: the reference)", choices=QP_SOLVERS)
     Q: tuple[float, float, float, float, float] = param(
         (15.0, 20.0, 5.0, 1.0, 1.0), "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
     terminal_scale: float = param(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)
