@@ -1,11 +1,14 @@
 """A 30 s closed-loop episode (controller at p = 20) on each plant: wall time and its split.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_closed_loop.py [--repeats 5]``.
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_closed_loop.py [--repeats 5]
+[--solvers riccati,piqp] [--plants quasistatic,mujoco]``.
 
 The episode is the straight-line study at φ = 0.2 m with the pushing constraint (300 control
 steps at T_s = 0.1 s). Controller time is the sum of the logged step times (predict, linearize,
 discretize, update, solve); plant time is measured around ``plant.step``; the rest (logging,
-metrics) is reported as overhead. Median over repeats; BLAS threads pinned to 1.
+metrics) is reported as overhead. Median over repeats; BLAS threads pinned to 1. The solvers
+take turns repeat by repeat (same load on each); beside the wall time the process CPU time of
+the episode is reported (less sensitive to other processes on a shared machine).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -58,31 +62,43 @@ class _Timed:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--solvers", default="riccati,piqp")
+    ap.add_argument("--plants", default="quasistatic,mujoco")
     args = ap.parse_args()
     rows = []
     with threadpool_limits(1):
-        for plant_name in ("quasistatic", "mujoco"):
-            sc = line_scenario(0.2, plant_name)
-            sc = sc.with_(duration=30.0)
-            walls, ctrl, phys = [], [], []
+        for plant_name in args.plants.split(","):
+            base = line_scenario(0.2, plant_name).with_(duration=30.0)
+            runs: dict[str, dict[str, list[float]]] = {}
+            res = {}
             for _ in range(args.repeats):
-                plant = _Timed(make_plant(sc))
-                t0 = time.perf_counter()
-                res = simulate(sc, plant=plant)  # type: ignore[arg-type]
-                walls.append(time.perf_counter() - t0)
-                ctrl.append(float(res.log["step_time"].sum()))
-                phys.append(plant.seconds)
-                plant.close()
-            w, c, p = (float(np.median(x)) for x in (walls, ctrl, phys))
-            rows.append({"plant": plant_name, "wall_s": w, "controller_s": c, "plant_s": p,
-                         "overhead_s": w - c - p, "real_time_factor": 30.0 / w,
-                         "final_position_error_m": res.summary["final_position_error_m"]})
+                for solver in args.solvers.split(","):
+                    sc = base.with_(controller=replace(base.controller, solver=solver))
+                    simulate(sc.with_(duration=0.3))  # warm-up: imports, compiled code
+                    plant = _Timed(make_plant(sc))
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    res[solver] = simulate(sc, plant=plant)  # type: ignore[arg-type]
+                    r = runs.setdefault(solver, {"wall": [], "cpu": [], "ctrl": [], "phys": []})
+                    r["wall"].append(time.perf_counter() - t0)
+                    r["cpu"].append(time.process_time() - c0)
+                    r["ctrl"].append(float(res[solver].log["step_time"].sum()))
+                    r["phys"].append(plant.seconds)
+                    plant.close()
+            for solver, r in runs.items():
+                w, cpu, c, p = (float(np.median(r[k])) for k in ("wall", "cpu", "ctrl", "phys"))
+                rows.append({"plant": plant_name, "solver": solver, "wall_s": w, "cpu_s": cpu,
+                             "controller_s": c, "plant_s": p, "overhead_s": w - c - p,
+                             "real_time_factor": 30.0 / w, "real_time_factor_cpu": 30.0 / cpu,
+                             "final_position_error_m":
+                                 res[solver].summary["final_position_error_m"]})
     print(f"Machine: {machine_info()}; BLAS threads pinned to 1; median of {args.repeats}\n")
-    print("| plant | episode wall [s] | controller [s] | plant [s] | overhead [s] | × real time |")
-    print("|---|---|---|---|---|---|")
+    print("| plant | solver | episode wall [s] | CPU [s] | controller [s] | plant [s] | "
+          "overhead [s] | × real time (wall) | × real time (CPU) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['plant']} | {r['wall_s']:.3f} | {r['controller_s']:.3f} | "
-              f"{r['plant_s']:.3f} | {r['overhead_s']:.3f} | {r['real_time_factor']:.0f} |")
+        print(f"| {r['plant']} | {r['solver']} | {r['wall_s']:.3f} | {r['cpu_s']:.3f} | "
+              f"{r['controller_s']:.3f} | {r['plant_s']:.3f} | {r['overhead_s']:.3f} | "
+              f"{r['real_time_factor']:.0f} | {r['real_time_factor_cpu']:.0f} |")
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "closed_loop.json").write_text(json.dumps({"machine": machine_info(), "rows": rows},

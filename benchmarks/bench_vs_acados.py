@@ -99,6 +99,7 @@ def main() -> None:
             it_ac = {k: [] for k in variants}
             du = {k: [] for k in [*variants, "check"]}
             fail_ac = dict.fromkeys(variants, 0)
+            check_fail = 0
             for m, cmd, up in states:
                 a, e, dt, it, ok = pushmpc_step(pm, m, cmd, up)
                 t_pm.append(dt)
@@ -112,7 +113,10 @@ def main() -> None:
                     fail_ac[name] += ac.status != 0
                     du[name].append(max(abs(a2 - a), abs(e2 - e)))
                 a3, e3, _ = check.step(m, cmd, up, lin=pm.last_model)
-                du["check"].append(max(abs(a3 - a), abs(e3 - e)))
+                if check.status == 0:  # HPIPM's failures (status ≠ 0) are counted, not compared
+                    du["check"].append(max(abs(a3 - a), abs(e3 - e)))
+                else:
+                    check_fail += 1
             row = {"horizon": p, "states": len(states), "pushmpc_solver": pm.settings.solver,
                    "pushmpc": {**_stats(t_pm), "iterations_median": float(np.median(it_pm)),
                                "failures": fail_pm}}
@@ -122,6 +126,8 @@ def main() -> None:
                     "iterations_median": float(np.median(it_ac[name])),
                     "failures": fail_ac[name], "max_du0_vs_pushmpc": float(max(du[name]))}
             row["check_ltv_max_du0"] = float(max(du["check"]))
+            row["check_ltv_p99_du0"] = float(np.percentile(du["check"], 99))
+            row["check_ltv_failures"] = check_fail
             row["ratio_vs_tuned"] = (row["pushmpc"]["median_ms"]
                                      / row["acados_tuned"]["median_ms"])
             row["ratio_vs_tuned_c_time"] = (row["pushmpc"]["median_ms"]

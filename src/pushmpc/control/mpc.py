@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
@@ -300,7 +300,7 @@ class LTVMPC:
                 _c(self._du_max), self._ix_Ad, self._ix_Bd, self._ix_Me if c else empty,
                 self._ix_W if c else empty, self._r_dyn, self._r_push if c else empty,
                 self._r_rate)
-            self.backend = RiccatiBackend(self.qp, s.qp_tol, s.max_iter, layout)
+            self.backend: Any = RiccatiBackend(self.qp, s.qp_tol, s.max_iter, layout)
             self._Ad = np.zeros((p, NX, NX))
             self._Bd = np.zeros((p, NX, NU))
             self._cv = np.zeros((p, NX))
@@ -486,9 +486,9 @@ class LTVMPC:
             bp = np.zeros((self.horizon, NS))
             bp[:, 0] = py * wd - vd
             bp[:, 2] = -wd
-            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev, W, py, bp)  # type: ignore
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev, W, py, bp)
         else:
-            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev)  # type: ignore[union-attr]
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev)
         t_solve = time.perf_counter()
         sol = backend.solve(x_shift)
         self._solve_time = time.perf_counter() - t_solve
