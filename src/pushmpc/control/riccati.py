@@ -18,8 +18,11 @@ equality-constrained LQ problem and is solved in O(p):
 3. ``y_i`` and the pushing multipliers follow per stage.
 
 The equalities are kept as equalities (no band, no penalty on them beyond the QP's own L1
-slacks). Termination: complementarity ``μ ≤ tol·μ_scale`` and the linear residuals (which
-shrink by ``1 − α`` per step) below ``tol``. The tests compare it with PIQP on the sparse QP.
+slacks); a proximal term ``δ = 1e-8`` on the pushing rows' multipliers (updated every step,
+so the fixed point is the exact solution) keeps the 3×3 stage systems well-conditioned when
+more forces and slacks reach their bounds than the rows leave free. Termination: mean
+complementarity, primal residuals and the dual residual bound (the start's, times
+``Π(1 − α)``) all ≤ ``1e-3 · tol``. The tests compare it with PIQP on the sparse QP.
 """
 
 from __future__ import annotations
