@@ -36,6 +36,9 @@ lint: $(VENV)/.installed-test
 
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py
+	@if $(BIN)/python -c "import acados" 2>/dev/null; then \
+		OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_vs_acados.py; \
+	else echo "acados not installed (pip install -e '.[acados]'): skipping bench_vs_acados"; fi
 
 # ROS 1 integration tests: Debian's ROS packages are built for /usr/bin/python3, so they run in
 # a venv of that interpreter that sees its site-packages (README, "ROS, MCAP and Gymnasium").

@@ -90,7 +90,7 @@ def naive_row(sc: Scenario, meas: list[Measurement], n: int, solver: str) -> dic
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", default="5,10,20,40,80")
-    ap.add_argument("--solvers", default="piqp,clarabel,osqp,osqp:1e-4",
+    ap.add_argument("--solvers", default="riccati,piqp,clarabel,osqp",
                     help="backend[:qp_tol] list (qp_tol defaults to the scenario's 1e-6)")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--naive-steps", type=int, default=20)

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
 from pushmpc.control.settings import MPCSettings
-from pushmpc.control.solvers import QPData, make_backend
+from pushmpc.control.solvers import QPData, QPSolution, make_backend
 from pushmpc.geometry import relative_pose
 from pushmpc.interfaces import ControlStep, Measurement, Plan, Status
 from pushmpc.model.contact import rectangle_grasp_matrix
@@ -173,6 +173,8 @@ class LTVMPC:
         self._du_max = np.array([robot.max_jerk * Ts, robot.max_ang_jerk * Ts])
         self._Hv = limit_surface.velocity_matrix(v_nom, limit_surface.f_max)
         self._cache_n = 0
+        self.last_model: tuple[NDArray[np.float64], ...] | None = None
+        """The last step's LTV model ``(A_d, B_d, c)`` over the horizon (diagnostics)."""
         self._cache_xi = self._cache_v = np.empty((0, NX))
         self._build()
         self.reset()
@@ -285,7 +287,26 @@ class LTVMPC:
                          self._rate_lo.copy(), self._rate_hi.copy(), xl, xu)
         """The QP as first set up: its sparsity is the one every step's update fills in (a copy:
         the steps' values live in the backend)."""
-        self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
+        self._structured = s.solver == "riccati"
+        if self._structured:
+            from pushmpc.control.structured import RiccatiBackend, StageLayout
+
+            def _c(x: ArrayLike) -> NDArray[np.float64]:
+                return np.ascontiguousarray(x, dtype=float)
+
+            empty = np.zeros(0, dtype=np.int64)
+            layout = StageLayout(
+                p, c, _c(s.Q), _c(s.terminal_scale * np.asarray(s.Q)), _c(Ru[:NU]),
+                _c(Ru[NU:NU + NF]), _c(s.R_du), float(s.slack_weight), _c(self._u_max),
+                _c(self._du_max), self._ix_Ad, self._ix_Bd, self._ix_Me if c else empty,
+                self._ix_W if c else empty, self._r_dyn, self._r_push if c else empty,
+                self._r_rate)
+            self.backend: Any = RiccatiBackend(self.qp, s.qp_tol, s.max_iter, layout)
+            self._Ad = np.zeros((p, NX, NX))
+            self._Bd = np.zeros((p, NX, NU))
+            self._cv = np.zeros((p, NX))
+        else:
+            self.backend = make_backend(s.solver, self.qp, s.qp_tol, s.max_iter)
         # shift map: stage i+1 → stage i, last stage repeated
         src = np.concatenate([np.arange(1, p), [p - 1]])
         self._shift_idx = (src[:, None] * stage + np.arange(stage)).ravel()
@@ -372,6 +393,24 @@ class LTVMPC:
         xi = np.array([r[0], r[1], r[2], self._v_cmd, self._w_cmd])
         return tracking_error(xi, xi_d)
 
+    def pushing_rows(self, robot_pose: ArrayLike,
+                     object_pose: ArrayLike) -> tuple[NDArray[np.float64], float]:
+        """The pushing constraint's force matrix ``W`` (3×4) and the object's ``p_y`` in Σ_r.
+
+        Rows: forward (``v − ω p_y = W₀f``), turn (``ω = W₂f``) and their consequence
+        ``(W₁ − p_x W₂) f = 0``, which involves f alone (f = 0 satisfies it: no slack needed);
+        ``W = H G_r`` with the line-contact grasp matrix at the measured ``p_y`` (clamped to
+        the bumper).
+        """
+        rel = relative_pose(robot_pose, object_pose)
+        px, py = float(rel[0]), float(rel[1])
+        L, Wd = self.object_size
+        lim = 0.5 * (Wd + self.bumper_width) - 0.01
+        py_g = min(max(py, -lim), lim)
+        Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
+        W = self._Hv @ Gr
+        return np.array([W[0], W[1] - px * W[2], W[2]]), py
+
     def step(self, measurement: Measurement) -> ControlStep:
         """One pass of Algorithm 1 at ``measurement.t``.
 
@@ -391,12 +430,16 @@ class LTVMPC:
         # predict with the shifted previous solution
         x_shift = self._x_prev[self._shift_idx] if self._x_prev is not None else None
         U_tilde = x_shift[self._iu] if x_shift is not None else np.zeros((p, NU))
+        if self._structured:
+            sol = self._solve_structured(e0, U_tilde, V, robot_pose, object_pose, x_shift)
+            return self._finish(sol, t_start, command, xi_d, e0, x_shift, self._solve_time)
         E = _rk4_rollout(e0, U_tilde, V, Ts)
 
         # linearize + discretize (batched)
         Ac, _ = error_jacobians(E[:-1], Vk[:-1])
         Ad, Bd = discretize(Ac, B_U, Ts)
         cvec = E[1:] - np.einsum("pij,pj->pi", Ad, E[:-1]) - np.einsum("pij,pj->pi", Bd, U_tilde)
+        self.last_model = (Ad, Bd, cvec)
 
         # update the QP in place
         Ax = self._Aeq_data
@@ -406,16 +449,7 @@ class LTVMPC:
         beq[self._r_dyn] = cvec
         beq[self._r_dyn[0]] += Ad[0] @ e0
         if self.pushing_constraint:
-            rel = relative_pose(robot_pose, object_pose)
-            px, py = float(rel[0]), float(rel[1])
-            L, Wd = self.object_size
-            lim = 0.5 * (Wd + self.bumper_width) - 0.01
-            py_g = min(max(py, -lim), lim)
-            Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
-            W = self._Hv @ Gr
-            # rows: forward (v − ω p_y = W₀f), turn (ω = W₂f), and their consequence
-            # W₁f = p_x W₂f, which involves f alone (f = 0 satisfies it: no slack needed).
-            W = np.array([W[0], W[1] - px * W[2], W[2]])
+            W, py = self.pushing_rows(robot_pose, object_pose)
             Me = np.array([[1.0, -py], [0.0, 0.0], [0.0, 1.0]])
             Ax[self._ix_Me] = np.tile(Me.ravel(), p)
             Ax[self._ix_W] = np.tile((-W).ravel(), p)
@@ -430,7 +464,39 @@ class LTVMPC:
         self.backend.update(q, Ax, beq, self._rate_lo, self._rate_hi)
         sol = self.backend.solve(x_shift)
         solve_time = time.perf_counter() - t_solve
+        return self._finish(sol, t_start, command, xi_d, e0, x_shift, solve_time)
 
+    def _solve_structured(self, e0: NDArray[np.float64], U_tilde: NDArray[np.float64],
+                          V: NDArray[np.float64], robot_pose: ArrayLike,
+                          object_pose: ArrayLike, x_shift: NDArray[np.float64] | None,
+                          ) -> QPSolution:
+        """Predict, linearize, discretize (compiled) and solve stage-wise (riccati)."""
+        from pushmpc.control.kernels import linearize
+
+        Ad, Bd, cvec = self._Ad, self._Bd, self._cv
+        linearize(e0, np.ascontiguousarray(U_tilde), np.ascontiguousarray(V),
+                  self.settings.Ts, Ad, Bd, cvec)
+        self.last_model = (Ad, Bd, cvec)
+        backend = self.backend
+        if self.pushing_constraint:
+            W, py = self.pushing_rows(robot_pose, object_pose)
+            vd, wd = V[2::2, 0], V[2::2, 1]
+            bp = np.zeros((self.horizon, NS))
+            bp[:, 0] = py * wd - vd
+            bp[:, 2] = -wd
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev, W, py, bp)
+        else:
+            backend.update_stages(Ad, Bd, cvec, e0, self._u_prev)
+        t_solve = time.perf_counter()
+        sol = backend.solve(x_shift)
+        self._solve_time = time.perf_counter() - t_solve
+        return sol
+
+    def _finish(self, sol: QPSolution, t_start: float, command: tuple[float, float],
+                xi_d: NDArray[np.float64], e0: NDArray[np.float64],
+                x_shift: NDArray[np.float64] | None, solve_time: float) -> ControlStep:
+        """Apply the solution (or a fallback), advance the command, wrap the result."""
+        p, Ts = self.horizon, self.settings.Ts
         a_max, eps_max = float(self._u_max[0]), float(self._u_max[1])
         plan: Plan | None
         if sol.ok and sol.x is not None:
