@@ -276,12 +276,21 @@ def test_assigning_a_reference_clears_the_sample_cache():
 
 
 # ----------------------------------------------------------------------------- fallbacks
-def test_failed_solves_fall_back_to_the_shifted_plan_then_brake():
-    ctrl = controller(path(LINE))
+def _force_failures(ctrl, max_iter=1):
+    """Cap every later solve's iterations (1: reported as not solved)."""
+    if ctrl.settings.solver == "piqp":
+        ctrl.backend.solver.settings.max_iter = max_iter
+    else:
+        ctrl.backend.max_iter = max_iter
+
+
+@pytest.mark.parametrize("solver", ["piqp", "riccati"])
+def test_failed_solves_fall_back_to_the_shifted_plan_then_brake(solver):
+    ctrl = controller(path(LINE), solver=solver)
     step, robot, obj = first_step(ctrl, T_LINE, [0.0, 0.2, 0.0, 0.1, 0.0])
     assert step.status is Status.SOLVED
     plan = step.plan.inputs.copy()
-    ctrl.backend.solver.settings.max_iter = 1  # force failures
+    _force_failures(ctrl)
     step2 = ctrl.step(Measurement(T_LINE + 0.1, robot, np.array(step.next_command), obj))
     assert step2.status is Status.FALLBACK_SHIFT and not step2.status.ok
     assert step2.inputs == pytest.approx(tuple(plan[1]))
@@ -308,7 +317,7 @@ def test_failed_solves_fall_back_to_the_shifted_plan_then_brake():
     brake = speeds[ctrl.horizon - 1:]
     assert all(b <= a + 1e-12 for a, b in itertools.pairwise(brake))
     # a successful solve resets the failure count
-    ctrl.backend.solver.settings.max_iter = 4000
+    _force_failures(ctrl, 4000)
     s = ctrl.step(Measurement(T_LINE + 5.0, robot, np.zeros(2), obj))
     assert s.status is Status.SOLVED and ctrl.failures == 0
 
