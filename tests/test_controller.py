@@ -89,10 +89,14 @@ def test_rk4_prediction_matches_a_fine_integration_of_the_error_dynamics():
     np.testing.assert_allclose(E, sol.y.T, atol=2e-6)
 
 
+TIGHT = [("piqp", 1e-9), ("riccati", 1e-8)]  # the tightest tolerance each reaches reliably
+
+
+@pytest.mark.parametrize(("solver", "tol"), TIGHT)
 @pytest.mark.parametrize(("t", "py"), [(T_LINE, 0.0), (T_LINE, 0.05), (T_LINE, -0.05),
                                        (T_ARC, 0.0)])
-def test_on_reference_the_plan_is_the_feedforward_and_the_error_stays_zero(t, py):
-    ctrl = controller(qp_tol=1e-9)
+def test_on_reference_the_plan_is_the_feedforward_and_the_error_stays_zero(t, py, solver, tol):
+    ctrl = controller(qp_tol=tol, solver=solver)
     step, _, _ = first_step(ctrl, t, np.zeros(5), py)
     assert step.status is Status.SOLVED and step.status.ok
     _, V = ctrl.reference.robot(t + 0.1 * np.arange(ctrl.horizon))
@@ -144,10 +148,11 @@ def _rigid_twist_residuals(ctrl, t, step, robot, obj):
     (T_LINE, 0.1, 0.05), (T_LINE, 0.1, -0.05), (T_LINE, -0.1, 0.05), (T_LINE, -0.1, -0.05),
     (T_ARC, 0.05, 0.04), (T_ARC, 0.0, -0.04), (1.5, 0.05, 0.04),  # 1.5 s: speeding up
 ])
-def test_the_plan_moves_an_off_centre_package_rigidly_at_every_stage(t, e_y, py):
+@pytest.mark.parametrize(("solver", "tol"), TIGHT)
+def test_the_plan_moves_an_off_centre_package_rigidly_at_every_stage(t, e_y, py, solver, tol):
     """H G_r f_i equals the rigid-attachment twist of the velocity applied during stage i,
     at every stage, with the package off the bumper's centre (p_y ≠ 0), up to the slack."""
-    ctrl = controller(qp_tol=1e-9)
+    ctrl = controller(qp_tol=tol, solver=solver)
     step, robot, obj = first_step(ctrl, t, [0.0, e_y, 0.0, 0.0, 0.0], py)
     assert step.status is Status.SOLVED
     assert step.push_slack < 1e-6
@@ -178,7 +183,7 @@ def _check_bounds(robot, Ts, plan, u_prev):
     return reached
 
 
-@pytest.mark.parametrize("solver", ["piqp", "clarabel"])
+@pytest.mark.parametrize("solver", ["piqp", "clarabel", "riccati"])
 def test_input_and_rate_bounds_are_respected_and_reached_in_both_signs(solver):
     """A robot with |ε| ≤ 3 ≫ |a| ≤ 0.3 and |Δε| ≤ 2 ≫ |Δa| ≤ 0.05 from large, mirrored errors:
     every one of the eight bounds is active somewhere and none is exceeded, at the first step
@@ -187,7 +192,7 @@ def test_input_and_rate_bounds_are_respected_and_reached_in_both_signs(solver):
     reached: set[str] = set()
     for sign in (1.0, -1.0):
         ctrl = controller(path(LINE), robot=SKEWED, pushing_constraint=False, solver=solver,
-                          qp_tol=1e-9)
+                          qp_tol=1e-8 if solver == "riccati" else 1e-9)
         step, robot, obj = first_step(ctrl, T_LINE, [0.0, 0.4 * sign, 0.5 * sign, 0.0, 0.0])
         assert step.status is Status.SOLVED
         reached |= _check_bounds(SKEWED, Ts, step.plan, np.zeros(2))

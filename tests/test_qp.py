@@ -100,13 +100,14 @@ def test_the_controller_solves_the_same_qp_as_the_dense_oracle(case, solver):
                         robot_pose[1] + ctrl.reference.d * s + py * c, robot_pose[2]])
 
 
+@pytest.mark.parametrize(("solver", "tol"), [("piqp", 1e-10), ("riccati", 1e-8)])
 @pytest.mark.parametrize(("pushing", "e1"), [
     (False, [0.0, 0.0, 0.0, 0.0, 0.0]), (True, [0.0, 0.05, 0.05, 0.0, 0.0])])
-def test_the_rate_cost_pulls_towards_the_last_applied_input(pushing, e1):
+def test_the_rate_cost_pulls_towards_the_last_applied_input(pushing, e1, solver, tol):
     """u_prev ≠ 0 set by a first step from a state that needs large inputs, then a step from a
     state where they should relax, with u_0 away from its rate bounds: only the Δu cost links
     u_0 to u_prev there, so its linear term's sign decides the step."""
-    ctrl = controller(path(LINE), pushing_constraint=pushing, qp_tol=1e-10)
+    ctrl = controller(path(LINE), pushing_constraint=pushing, qp_tol=tol, solver=solver)
     robot_pose, obj, cmd = displaced(ctrl.reference, T_LINE,
                                      np.array([0.05, 0.1, -0.1, 0.05, -0.1]))
     ctrl.reset(*cmd)

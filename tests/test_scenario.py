@@ -382,3 +382,12 @@ def test_no_source_file_over_600_lines() -> None:
     long = {str(f.relative_to(root)): n for f in root.rglob("*.py")
             if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
     assert not long, long
+
+
+def test_riccati_refuses_a_tolerance_it_cannot_reach() -> None:
+    data = _with("controller.qp_tol", 1e-9)
+    msg = _error(data)
+    assert msg.startswith("controller.qp_tol:") and "piqp" in msg
+    data["controller"]["solver"] = "piqp"
+    assert scenario_from_dict(data).controller.qp_tol == 1e-9
+    assert scenario_from_dict(_with("controller.qp_tol", 1e-8)).controller.qp_tol == 1e-8

@@ -194,6 +194,10 @@ def check_scenario(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}.angle_deg: must be non-zero")
     if sc.object.size[1] <= 0 or sc.object.size[0] <= 0:
         raise ScenarioError("object.size: both sides must be > 0")
+    if sc.controller.solver == "riccati" and sc.controller.qp_tol < 1e-8:
+        raise ScenarioError(f"controller.qp_tol: the riccati solver reaches at most 1e-08 (got "
+                            f"{sc.controller.qp_tol:g}); use solver = \"piqp\" for a tighter "
+                            "tolerance")
     if sc.plant == "mujoco":
         ratio = sc.controller.Ts / sc.mujoco.timestep
         if round(ratio) < 1 or abs(round(ratio) - ratio) > 1e-6 * ratio:

@@ -52,7 +52,15 @@ class RiccatiBackend:
 
     name = "riccati"
 
+    #: Tightest tolerance it reaches reliably on the pushing QP (measured on the line study:
+    #: no failures at 1e-8, 22 of 101 steps failing at 1e-9, 96 at 1e-10); use PIQP below it.
+    MIN_TOL = 1e-8
+
     def __init__(self, qp: QPData, tol: float, max_iter: int, layout: StageLayout) -> None:
+        if tol < self.MIN_TOL:
+            raise ValueError(f"controller.qp_tol: the riccati solver reaches at most "
+                             f"{self.MIN_TOL:g} (got {tol:g}); use solver = \"piqp\" for a "
+                             "tighter tolerance")
         self.layout = L = layout
         self.tol, self.max_iter = float(tol), int(max_iter)
         p = L.horizon
