@@ -1,4 +1,4 @@
-"""Command line: ``pushmpc run | bench | reproduce``.
+"""Command line: ``pushmpc run | bench | reproduce | sweep``.
 
 Bad input anywhere exits with code 2 and one clear line on stderr, and leaves no output folder.
 """
@@ -145,6 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="shorter paths, fewer offsets")
     rp.add_argument("--plant", choices=("quasistatic", "mujoco"), default="mujoco")
     rp.set_defaults(func=cmd_reproduce)
+    from pushmpc.sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub)
     return p
 
 

@@ -1,0 +1,102 @@
+"""``--export KEY``: one run of a sweep as a scenario file that ``pushmpc run`` runs alone."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+from pushmpc.sweep.spec import RunSpec, Sweep, SweepError
+
+__all__ = ["export_run", "to_toml"]
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _key(name: str) -> str:
+    return name if _BARE.fullmatch(name) else json.dumps(name)
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ValueError(f"TOML cannot hold {v!r} here")
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # a TOML basic string: JSON's escapes are TOML's
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def _is_table_list(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+
+def _table(lines: list[str], data: dict[str, Any], prefix: str) -> None:
+    plain = {k: v for k, v in data.items() if not isinstance(v, dict)
+             and not _is_table_list(v) and v is not None}
+    for k, v in plain.items():
+        lines.append(f"{_key(k)} = {_value(v)}")
+    for k, v in data.items():
+        name = f"{prefix}{_key(k)}"
+        if isinstance(v, dict):
+            lines += ["", f"[{name}]"]
+            _table(lines, v, f"{name}.")
+        elif _is_table_list(v):
+            for item in v:
+                lines += ["", f"[[{name}]]"]
+                _table(lines, item, f"{name}.")
+
+
+def to_toml(data: dict[str, Any], header: str = "") -> str:
+    """Scenario data (as parsed from TOML) written back as TOML: top-level values, then tables
+    and arrays of tables; floats by ``repr``, so every value reads back bit for bit."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    _table(lines, data, "")
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> Path:
+    """Write the run of ``sweep`` whose key starts with ``key`` to ``out/<key>.toml``; a key
+    not in the sweep file is looked up in ``out/results.sqlite``."""
+    try:
+        run: RunSpec | None = sweep.find(key, plant)
+    except SweepError:
+        run = _from_ledger(out, key)
+        if run is None:
+            raise
+    header = (f"Run {run.key} (seed {run.seed}) of the sweep {sweep.source or sweep.name}; "
+              f"base scenario {sweep.scenario_path}.\n"
+              + "\n".join(f"{p} = {json.dumps(v)}" for p, v in run.params.items())
+              + f"\nRun it alone with: pushmpc run {out / (run.key + '.toml')}")
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{run.key}.toml"
+    path.write_text(to_toml(run.raw, header))
+    return path
+
+
+def _from_ledger(out: Path, key: str) -> RunSpec | None:
+    db = out / "results.sqlite"
+    if len(key) < 4 or not db.exists():
+        return None
+    import sqlite3
+
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        hits = con.execute("SELECT key, seed, scenario FROM runs WHERE key LIKE ?",
+                           (key.lower() + "%",)).fetchall()
+    finally:
+        con.close()
+    if len(hits) != 1:
+        return None
+    k, seed, text = hits[0]
+    return RunSpec(-1, k, int(seed), {}, json.loads(text))
