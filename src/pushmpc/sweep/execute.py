@@ -15,7 +15,7 @@ import logging
 import os
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -122,14 +122,15 @@ def _write_log(out: Path, key: str, text: str) -> None:
 def run_sweep(sweep: Sweep, out: Path | str, *, workers: int | None = None,
               scheduler: str | None = None, plant: str | None = None, keep_logs: bool = False,
               retry_failed: bool = False, progress: bool = True, runner: Runner | None = None,
-              report: bool = True) -> SweepOutcome:
+              report: bool = True, client: Any = None) -> SweepOutcome:
     """Run every run of ``sweep`` that ``out/results.sqlite`` does not hold yet.
 
     ``workers``: local worker processes (default: the cores); ``scheduler``: an existing Dask
     scheduler's address instead; ``plant`` overrides the scenario's plant; ``keep_logs`` writes
     ``out/logs/<key>.csv``; ``retry_failed`` runs again the rows whose worker died;
     ``runner``: the per-run function (default :func:`pushmpc.sweep.runner.execute_run`; must
-    be importable by the workers). Writes the reports (:func:`pushmpc.sweep.report.write_reports`)
+    be importable by the workers); ``client``: a ``distributed.Client`` to use as it is (not
+    closed here) instead of either. Writes the reports (:func:`pushmpc.sweep.report.write_reports`)
     unless ``report=False``.
     """
     if scheduler is not None and workers is not None:
@@ -152,7 +153,8 @@ def run_sweep(sweep: Sweep, out: Path | str, *, workers: int | None = None,
             if retry_failed:
                 ledger.delete("failed")
             outcome = _execute(runs, ledger, out, workers=workers, scheduler=scheduler,
-                               keep_logs=keep_logs, progress=progress, runner=runner)
+                               keep_logs=keep_logs, progress=progress, runner=runner,
+                               client=client)
             if report:
                 from pushmpc.sweep.report import write_reports
 
@@ -164,7 +166,7 @@ def run_sweep(sweep: Sweep, out: Path | str, *, workers: int | None = None,
 
 def _execute(runs: list[RunSpec], ledger: Ledger, out: Path, *, workers: int | None,
              scheduler: str | None, keep_logs: bool, progress: bool,
-             runner: Runner | None) -> SweepOutcome:
+             runner: Runner | None, client: Any = None) -> SweepOutcome:
     from pushmpc.progress import Progress
 
     done = ledger.finished()
@@ -188,7 +190,9 @@ def _execute(runs: list[RunSpec], ledger: Ledger, out: Path, *, workers: int | N
 
         runner = execute_run
     t0 = time.perf_counter()
-    with dask_client(workers, scheduler) as client:
+    ctx: AbstractContextManager[Any] = (nullcontext(client) if client is not None
+                                        else dask_client(workers, scheduler))
+    with ctx as client:
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 

@@ -69,11 +69,12 @@ def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> P
     """Write the run of ``sweep`` whose key starts with ``key`` to ``out/<key>.toml``; a key
     not in the sweep file is looked up in ``out/results.sqlite``."""
     try:
-        run: RunSpec | None = sweep.find(key, plant)
+        run = sweep.find(key, plant)
     except SweepError:
-        run = _from_ledger(out, key)
-        if run is None:
+        found = _from_ledger(out, key)
+        if found is None:
             raise
+        run = found
     header = (f"Run {run.key} (seed {run.seed}) of the sweep {sweep.source or sweep.name}; "
               f"base scenario {sweep.scenario_path}.\n"
               + "\n".join(f"{p} = {json.dumps(v)}" for p, v in run.params.items())

@@ -105,7 +105,7 @@ def groups(sweep: Sweep, rows: list[dict[str, Any]],
             by_value.setdefault(float(r[param]), []).append(r)
     distinct = sorted(by_value)
     n_bins = min(_BINS, len(distinct))
-    out = []
+    out: list[tuple[str, float | None, list[dict[str, Any]]]] = []
     for b in range(n_bins):
         chunk = distinct[b * len(distinct) // n_bins:(b + 1) * len(distinct) // n_bins]
         part = [r for v in chunk for r in by_value[v]]
@@ -240,8 +240,8 @@ def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[s
             k, n = sum(r["success"] for r in part), len(part)
             w = wilson(k, n)
             rate.append(k / n)
-            lo.append(k / n - w[0])
-            hi.append(w[1] - k / n)
+            lo.append(max(0.0, k / n - w[0]))
+            hi.append(max(0.0, w[1] - k / n))
         a1.errorbar(xs, rate, yerr=[lo, hi], fmt="o-", capsize=4, color="tab:blue")
         a1.set_ylim(-0.03, 1.03)
         a1.set_ylabel("success rate (Wilson 95 %)")
@@ -264,7 +264,7 @@ def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[s
         if vals and min(vals) > 0:
             a2.set_yscale("log")
         a2.set_ylabel(primary)
-        a2.legend(fontsize=8, loc="lower right")
+        a2.legend(fontsize=8)
         for ax in (a1, a2):
             ax.set_xlabel(param)
             if not numeric:
