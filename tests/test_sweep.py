@@ -111,7 +111,7 @@ def test_key_is_sha256_of_the_canonical_form_in_any_process(tmp_path, base):
     text = json.dumps({"scenario": plain, "seed": 7}, sort_keys=True, separators=(",", ":"))
     assert key == hashlib.sha256(text.encode()).hexdigest()[:16]
     code = ("import sys; from pushmpc.scenario import load_scenario; from pushmpc.sweep import "
-            f"run_key; print(run_key(load_scenario(sys.argv[1]), 7))")
+            "run_key; print(run_key(load_scenario(sys.argv[1]), 7))")
     for hash_seed in ("0", "12345"):
         out = subprocess.run([sys.executable, "-c", code, str(base)], capture_output=True,
                              text=True, check=True,
@@ -210,6 +210,8 @@ def test_a_draw_outside_the_fields_range_is_an_error_run(tmp_path, base):
         ('[random]\n"controller.horizon" = { uniform = [5, 9] }\n', "use choice"),
         ('[random]\n"controller.solver" = { choice = ["piqp", "gurobi"] }\n',
          'random."controller.solver".choice[1]: controller.solver'),
+        ('[grid]\n"task.initial_error" = [[0, 0, 0, 0, 0]]\n"task.initial_error[1]" = [0.1]\n',
+         '"task.initial_error[1]": overlaps "task.initial_error"'),
         ('seeds = 0\n', "seeds: expected a count"),
         ('seeds = [1, 1]\n', "repeated seeds"),
         ('speed = 1\n', "speed: unknown key"),
@@ -235,6 +237,11 @@ def test_a_grid_point_that_breaks_a_cross_field_check_names_the_point(tmp_path):
                                          r'grid."task.segments\[0\].radius" = 0.9: '
                                          r'task.segments\[0\].radius: must exceed'):
         sw.runs()
+
+
+def test_grid_values_that_resolve_to_the_same_run_are_refused(tmp_path, base):
+    with pytest.raises(SweepError, match="runs 0 and 1 are the same scenario"):
+        load_sweep(make(tmp_path, '[grid]\n"object.mass" = [2, 2.0]\n')).runs()
 
 
 def test_missing_scenario_file_and_cli_exit_2_without_output(tmp_path, capsys):
@@ -354,3 +361,10 @@ def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
     assert path.read_text().startswith(f"# Run {run.key} (seed 1)")
     with pytest.raises(SweepError, match="matches 0 runs"):
         export_run(sw, "ffffffffff", tmp_path / "out")
+    # a run that an edited sweep file no longer has is found in the ledger
+    with Ledger(tmp_path / "out" / "results.sqlite") as led:
+        led.record({"key": run.key, "seed": run.seed, "status": "completed",
+                    "scenario": canonical_json(run.raw)})
+    edited = load_sweep(make(tmp_path, "seeds = [9]\n"))
+    again = export_run(edited, run.key[:6], tmp_path / "out")
+    assert run_key(load_scenario(again), run.seed) == run.key

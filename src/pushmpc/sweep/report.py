@@ -83,8 +83,8 @@ def groups(sweep: Sweep, rows: list[dict[str, Any]],
            param: str) -> list[tuple[str, float | None, list[dict[str, Any]]]]:
     """Rows grouped by one swept field: ``(label, x, rows)`` per grid value or ``choice``
     (in the file's order), or per quantile bin of a continuous ``[random]`` field (x = bin
-    centre; one group per value when there are at most five distinct values). ``x`` is None
-    for a non-numeric value."""
+    centre; one group per value when there are at most five distinct values; a vector by its
+    first element). ``x`` is None for a non-numeric value."""
     spec = sweep.random.get(param)
     if param in sweep.grid or (spec is not None and spec.kind == "choice"):
         values = sweep.grid[param] if param in sweep.grid else list(spec.args)  # type: ignore
@@ -100,9 +100,13 @@ def groups(sweep: Sweep, rows: list[dict[str, Any]],
         order.sort(key=lambda t: rank.get(t[0], len(rank)))
         return [(lab, float(v) if _is_real(v) else None, seen[lab]) for lab, v in order]
     by_value: dict[float, list[dict[str, Any]]] = {}
+    first = False  # a vector (``scale`` of a vector field): binned by its first element
     for r in rows:
-        if _is_real(r[param]):
-            by_value.setdefault(float(r[param]), []).append(r)
+        v = r[param]
+        if isinstance(v, list | tuple) and v and _is_real(v[0]):
+            v, first = v[0], True
+        if _is_real(v):
+            by_value.setdefault(float(v), []).append(r)
     distinct = sorted(by_value)
     n_bins = min(_BINS, len(distinct))
     out: list[tuple[str, float | None, list[dict[str, Any]]]] = []
@@ -110,8 +114,8 @@ def groups(sweep: Sweep, rows: list[dict[str, Any]],
         chunk = distinct[b * len(distinct) // n_bins:(b + 1) * len(distinct) // n_bins]
         part = [r for v in chunk for r in by_value[v]]
         lo, hi = chunk[0], chunk[-1]
-        lab = label(lo) if lo == hi else f"{lo:.4g} – {hi:.4g}"
-        out.append((lab, 0.5 * (lo + hi), part))
+        lab = f"{lo:.4g}" if lo == hi else f"{lo:.4g} – {hi:.4g}"
+        out.append((lab + (" (first element)" if first else ""), 0.5 * (lo + hi), part))
     return out
 
 
@@ -215,6 +219,10 @@ def summary_markdown(sweep: Sweep, rows: list[dict[str, Any]], n_runs: int, out:
     return "\n".join(lines)
 
 
+def _first(v: Any) -> Any:
+    return v[0] if isinstance(v, list | tuple) and v else v
+
+
 def _slug(path: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", path).strip("_")
 
@@ -250,7 +258,7 @@ def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[s
             ok = [r[primary] for r in part if r["status"] == "completed"
                   and _is_real(r.get(primary))]
             if numeric:
-                ok_x = [r[param] for r in part if r["status"] == "completed"
+                ok_x = [_first(r[param]) for r in part if r["status"] == "completed"
                         and _is_real(r.get(primary))]
                 a2.plot(ok_x, ok, ".", color="tab:red", alpha=0.6)
             else:

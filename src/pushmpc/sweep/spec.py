@@ -250,6 +250,12 @@ class Sweep:
                 raise SweepError(f"{where or 'scenario'}: {exc}") from None
             for seed in self.seeds:
                 out.append(self._run(len(out), raw, point_sc, seed, has_seed))
+        first: dict[str, int] = {}
+        for r in out:
+            if r.key in first:
+                raise SweepError(f"grid: runs {first[r.key]} and {r.index} are the same scenario "
+                                 f"with the same seed (key {r.key}); a grid value is repeated")
+            first[r.key] = r.index
         return out
 
     def _run(self, index: int, point_raw: dict[str, Any], point_sc: Scenario, seed: int,
@@ -413,6 +419,11 @@ def sweep_from_dict(data: dict[str, Any], base_dir: Path | str = ".",
         except SweepError as exc:
             raise SweepError(f'random."{p}": {exc}') from None
         rand[p] = _random_spec(p, spec, base_raw, base)
+    paths = [(p, parse_path(p)) for p in [*grid, *rand]]
+    for p, t in paths:
+        for q, u in paths:
+            if p != q and u[:len(t)] == t:
+                raise SweepError(f'"{q}": overlaps "{p}"; sweep each field once')
     success_data = data.get("success", DEFAULT_SUCCESS)
     if not isinstance(success_data, dict) or not success_data:
         raise SweepError("success: expected a table of metric = upper bound, e.g. "
