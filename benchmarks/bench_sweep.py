@@ -2,7 +2,7 @@
 overhead, and SIGKILL at random moments with resume.
 
 Run ``python benchmarks/bench_sweep.py [--seeds 5] [--repeats 2] [--kills 10]``. The sweep is
-``scenarios/sweep_line.toml`` (the φ = 0.2 m straight line, 40 s, on the quasi-static plant,
+``examples/sweep_line.toml`` (the φ = 0.2 m straight line, 40 s, on the quasi-static plant,
 3 × 3 grid × seeds). BLAS is pinned to one thread in the workers.
 
 * **Throughput**: the same sweep (9 × ``--seeds`` runs) on a fresh ledger with 1 and with 2
@@ -47,14 +47,14 @@ from pushmpc.sweep.export import to_toml  # noqa: E402
 from pushmpc.sweep.runner import is_timing  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEP_FILE = ROOT / "scenarios" / "sweep_line.toml"
+SWEEP_FILE = ROOT / "examples" / "sweep_line.toml"
 _NOT_METRIC = {"seed", "error", "scenario", "finished_at", "wall_time_s"}
 
 
 def sweep_data(seeds: int) -> dict[str, Any]:
     data = tomllib.loads(SWEEP_FILE.read_text())
     data["seeds"] = seeds
-    data["scenario"] = str(SWEEP_FILE.parent / data["scenario"])
+    data["scenario"] = str((SWEEP_FILE.parent / data["scenario"]).resolve())
     return data
 
 

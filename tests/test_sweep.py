@@ -368,3 +368,11 @@ def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
     edited = load_sweep(make(tmp_path, "seeds = [9]\n"))
     again = export_run(edited, run.key[:6], tmp_path / "out")
     assert run_key(load_scenario(again), run.seed) == run.key
+
+
+def test_the_shipped_example_sweep_is_valid():
+    sw = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweep_line.toml")
+    runs = sw.runs()
+    assert len(runs) == 36 and all(r.error is None for r in runs)
+    assert sw.parameters == ["object.mu_pusher", "task.initial_error[1]",
+                             "task.initial_error[2]", "object.size"]

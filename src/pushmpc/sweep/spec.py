@@ -126,7 +126,7 @@ def set_field(raw: dict[str, Any], base: Scenario, tokens: tuple[PathToken, ...]
             node[tok] = [] if isinstance(nxt, int) else {}
             if isinstance(nxt, int):
                 try:
-                    node[tok] = copy.deepcopy(get_field(base, tokens[:i + 1]))
+                    node[tok] = _without_none(get_field(base, tokens[:i + 1]))
                 except KeyError:
                     raise SweepError(f"{tok}: unknown scenario field") from None
         node = node[tok]
@@ -139,6 +139,15 @@ def set_field(raw: dict[str, Any], base: Scenario, tokens: tuple[PathToken, ...]
         if not isinstance(node, dict):
             raise SweepError(f"{last}: the field above it is not a table")
         node[last] = value
+
+
+def _without_none(value: Any) -> Any:
+    """Plain data as a TOML file would hold it: tables without their None (unset) fields."""
+    if isinstance(value, dict):
+        return {k: _without_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_without_none(v) for v in value]
+    return value
 
 
 # ----------------------------------------------------------------------------- keys
