@@ -9,12 +9,17 @@ Run ``python benchmarks/bench_sweep.py [--seeds 5] [--repeats 2] [--kills 10]``.
   workers, interleaved (1, 2, 2, 1, …) so that load from other processes hits both alike;
   reported per configuration as the median over ``--repeats`` of the time from the first
   submission to the last row committed (cluster start reported apart), and the ratio.
+* **Utilisation**: ``Σ run wall times / (workers × loop time)``: the share of the time the
+  workers spent inside runs. Unlike the speedup it does not depend on whether the machine has
+  free cores (a run's wall time stretches with the load, the loop time alike).
 * **Overhead** (1 worker): ``(loop time − Σ run wall times) / Σ run wall times``, where a run's
   wall time is measured inside the worker around validation, plant, loop and metrics: what the
   sweep adds per run (scheduling, transfer, the ledger's commit).
-* **Kill/resume**: ``pushmpc sweep … --workers 2`` as a subprocess, SIGKILLed after a random
-  delay (uniform in [0.3, ``--max-delay``] s from its start, so some kills land during the
-  cluster's start), resumed, at least ``--kills`` times; then run to the end. The final ledger
+* **Kill/resume**: ``pushmpc sweep … --workers 2`` as a subprocess, SIGKILLed at a random
+  moment and resumed, ``--kills`` times; then run to the end. A share ``--early`` of the kills
+  comes uniformly in [0.3, ``--max-delay``] s after the start (start-up, cluster, first runs),
+  the others uniformly within two median run times after the attempt's first committed row
+  (runs in flight, rows being committed). The final ledger
   must hold exactly one row per run, and its metrics (wall-clock columns excluded) must equal
   those of an uninterrupted sweep of the same file.
 """
@@ -28,6 +33,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import math  # noqa: E402
 import random  # noqa: E402
 import signal  # noqa: E402
 import sqlite3  # noqa: E402
@@ -35,6 +41,7 @@ import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
+import time  # noqa: E402
 import tomllib  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
@@ -106,7 +113,8 @@ def throughput(tmp: Path, seeds: int, repeats: int) -> dict[str, Any]:
     one = res[1]
     overhead = [(x["loop_s"] - x["run_time_s"]) / x["run_time_s"] for x in one]
     per_run_ms = [1e3 * (x["loop_s"] - x["run_time_s"]) / n for x in one]
-    return {"runs": n, "repeats": repeats, "median": med, "raw": res,
+    util = {w: [x["run_time_s"] / (w * x["loop_s"]) for x in v] for w, v in res.items()}
+    return {"runs": n, "repeats": repeats, "median": med, "raw": res, "utilisation": util,
             "speedup": med[1]["loop_s"] / med[2]["loop_s"], "speedup_pairs": pairs,
             "overhead_1w": statistics.median(overhead), "overhead_1w_all": overhead,
             "overhead_per_run_ms": statistics.median(per_run_ms),
@@ -114,7 +122,7 @@ def throughput(tmp: Path, seeds: int, repeats: int) -> dict[str, Any]:
             "same_metrics_1w_2w": same}
 
 
-def kill_resume(tmp: Path, seeds: int, kills: int, max_delay: float,
+def kill_resume(tmp: Path, seeds: int, kills: int, max_delay: float, early_share: float,
                 rng: random.Random) -> dict[str, Any]:
     sweep_path = tmp / "kill_sweep.toml"
     sweep_path.write_text(to_toml(sweep_data(seeds)))
@@ -131,21 +139,33 @@ def kill_resume(tmp: Path, seeds: int, kills: int, max_delay: float,
     log: list[dict[str, Any]] = []
     orphans = 0
     partial_rows_ok = True
+    run_wall = statistics.median(r["wall_time_s"] for r in ledger_rows(ref_out))
     while len(log) < kills:
+        before = count(out)
         proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        delay = rng.uniform(0.3, max_delay)
-        try:
-            proc.wait(delay)
-            finished = True
-        except subprocess.TimeoutExpired:
-            finished = False
-        if finished:
-            print(f"  the sweep finished before kill {len(log) + 1} (delay {delay:.2f} s)")
+        t0 = time.monotonic()
+        early = rng.random() < early_share
+        if early:  # a random moment in the first seconds: start-up, cluster, first runs
+            delay = rng.uniform(0.3, max_delay)
+            deadline = t0 + delay
+        else:  # a random moment once this attempt has committed a row: runs in flight
+            delay = rng.uniform(0.0, 2.0 * run_wall)
+            deadline = math.inf
+        while proc.poll() is None:
+            now = time.monotonic()
+            if deadline == math.inf and count(out) > before:
+                deadline = now + delay
+            if now >= deadline:
+                break
+            time.sleep(0.02)
+        if proc.poll() is not None:
+            print(f"  the sweep finished before kill {len(log) + 1}")
             break
         children = psutil.Process(proc.pid).children(recursive=True)
         proc.send_signal(signal.SIGKILL)
         proc.wait()
+        killed_at = time.monotonic() - t0
         _, alive = psutil.wait_procs(children, timeout=20)
         orphans += len(alive)
         for p in alive:
@@ -153,8 +173,10 @@ def kill_resume(tmp: Path, seeds: int, kills: int, max_delay: float,
         rows = count(out)
         m = metrics(out) if rows else {}
         partial_rows_ok = partial_rows_ok and all(reference[k] == v for k, v in m.items())
-        log.append({"delay_s": delay, "rows": rows})
-        print(f"  kill {len(log)} after {delay:.2f} s: {rows}/{n} rows", flush=True)
+        log.append({"early": early, "killed_after_s": killed_at, "rows_before": before,
+                    "rows": rows})
+        print(f"  kill {len(log)} ({'early' if early else 'mid-run'}) {killed_at:.2f} s after "
+              f"start: rows {before} -> {rows}/{n}", flush=True)
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
     rows = ledger_rows(out)
     keys = [r["key"] for r in rows]
@@ -172,7 +194,9 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=2, help="interleaved 1-/2-worker pairs")
     ap.add_argument("--kills", type=int, default=10)
     ap.add_argument("--kill-seeds", type=int, default=12)
-    ap.add_argument("--max-delay", type=float, default=8.0)
+    ap.add_argument("--max-delay", type=float, default=4.0,
+                    help="early kills: uniform delay in [0.3, this] s after the start")
+    ap.add_argument("--early", type=float, default=0.3, help="share of early kills")
     ap.add_argument("--skip-throughput", action="store_true")
     ap.add_argument("--skip-kill", action="store_true")
     ap.add_argument("--json", help="write the results to this file")
@@ -198,9 +222,12 @@ def main() -> int:
                   f"({t['overhead_per_run_ms']:.1f} ms per run; median run "
                   f"{m1['run_median_s']:.3f} s); cluster start = "
                   f"{100 * t['startup_share_1w']:.1f} % of the sweep's run time")
+            print("worker utilisation Σ run wall / (workers × loop): " + "; ".join(
+                f"{w} worker(s) " + ", ".join(f"{u:.3f}" for u in t["utilisation"][w])
+                for w in (1, 2)))
             print(f"same metrics on 1 and 2 workers: {t['same_metrics_1w_2w']}")
         if not args.skip_kill:
-            k = kill_resume(tmp, args.kill_seeds, args.kills, args.max_delay,
+            k = kill_resume(tmp, args.kill_seeds, args.kills, args.max_delay, args.early,
                             random.Random(20240601))
             result["kill"] = k
             print(f"\nkill/resume: {k['kills']} SIGKILLs during one sweep of {k['runs']} runs; "
