@@ -5,7 +5,8 @@ A worker that dies while running a run (a native crash, the out-of-memory killer
 by its nanny and the scheduler gives the run to a worker again, up to :data:`RETRIES` more
 times (Dask's ``distributed.scheduler.allowed-failures``, set to 3 on the local cluster; an
 external scheduler uses its own setting, 3 by default); then the run is recorded as ``failed``
-with the reason. Tasks are also submitted with ``retries=3`` for errors raised outside the run
+with the reason. The local scheduler gives each worker one run at a time
+(``worker-saturation = 1.0``), so a crash counts only against the run that crashed. Tasks are also submitted with ``retries=3`` for errors raised outside the run
 itself. Exceptions inside a run are its outcome (``error``), never retried.
 """
 
@@ -23,7 +24,7 @@ from typing import Any
 from pushmpc.sweep.ledger import Ledger, lock_folder, now_utc
 from pushmpc.sweep.spec import RunSpec, Sweep, SweepError, canonical_json
 
-__all__ = ["BLAS_ENV", "RETRIES", "SweepOutcome", "dask_client", "default_workers", "run_sweep"]
+__all__ = ["BLAS_ENV", "LOCAL_CONFIG", "RETRIES", "SweepOutcome", "dask_client", "default_workers", "run_sweep"]
 
 #: Attempts after the first for a run whose worker died.
 RETRIES = 3
@@ -31,6 +32,12 @@ RETRIES = 3
 #: Environment of local workers: one BLAS/OpenMP thread each (one run per core).
 BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
             "VECLIB_MAXIMUM_THREADS": "1", "NUMEXPR_NUM_THREADS": "1"}
+
+#: Scheduler settings of the local cluster: a task whose worker dies is retried ``RETRIES``
+#: times; each worker holds one task at a time (Dask's default 1.1 lets a single-thread worker
+#: hold a second one waiting, which a crash of the first would count against it too).
+LOCAL_CONFIG = {"distributed.scheduler.allowed-failures": RETRIES,
+                "distributed.scheduler.worker-saturation": 1.0}
 
 Runner = Callable[[dict[str, Any], bool], dict[str, Any]]
 
@@ -85,7 +92,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             client.close()
         return
     n = workers or default_workers()
-    with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):
+    with dask.config.set(LOCAL_CONFIG):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                host="127.0.0.1", scheduler_port=0, dashboard_address=None,
                                env=BLAS_ENV, silence_logs=logging.ERROR)
