@@ -212,6 +212,10 @@ def test_a_draw_outside_the_fields_range_is_an_error_run(tmp_path, base):
          'random."controller.solver".choice[1]: controller.solver'),
         ('[grid]\n"task.initial_error" = [[0, 0, 0, 0, 0]]\n"task.initial_error[1]" = [0.1]\n',
          '"task.initial_error[1]": overlaps "task.initial_error"'),
+        ('[random]\n"task.goal" = { scale = [0.9, 1.1] }\n', "task.goal has none"),
+        ('[grid]\n"task.goal[0]" = [1.0]\n', "goal: not set in the scenario, so it has no "
+                                              "element [0]"),
+        ('[random]\n"object.mas" = { scale = [0.9, 1.1] }\n', "object.mas: unknown key"),
         ('seeds = 0\n', "seeds: expected a count"),
         ('seeds = [1, 1]\n', "repeated seeds"),
         ('speed = 1\n', "speed: unknown key"),

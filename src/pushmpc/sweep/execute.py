@@ -6,8 +6,9 @@ by its nanny and the scheduler gives the run to a worker again, up to :data:`RET
 times (Dask's ``distributed.scheduler.allowed-failures``, set to 3 on the local cluster; an
 external scheduler uses its own setting, 3 by default); then the run is recorded as ``failed``
 with the reason. The local scheduler gives each worker one run at a time
-(``worker-saturation = 1.0``), so a crash counts only against the run that crashed. Tasks are also submitted with ``retries=3`` for errors raised outside the run
-itself. Exceptions inside a run are its outcome (``error``), never retried.
+(``worker-saturation = 1.0``), so a crash counts only against the run that crashed. Tasks are
+also submitted with ``retries=3`` for errors raised outside the run itself. Exceptions inside
+a run are its outcome (``error``), never retried.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from typing import Any
 from pushmpc.sweep.ledger import Ledger, lock_folder, now_utc
 from pushmpc.sweep.spec import RunSpec, Sweep, SweepError, canonical_json
 
-__all__ = ["BLAS_ENV", "LOCAL_CONFIG", "RETRIES", "SweepOutcome", "dask_client", "default_workers", "run_sweep"]
+__all__ = ["BLAS_ENV", "LOCAL_CONFIG", "RETRIES", "SweepOutcome", "dask_client",
+           "default_workers", "run_sweep"]
 
 #: Attempts after the first for a run whose worker died.
 RETRIES = 3

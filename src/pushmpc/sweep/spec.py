@@ -129,6 +129,9 @@ def set_field(raw: dict[str, Any], base: Scenario, tokens: tuple[PathToken, ...]
                     node[tok] = _without_none(get_field(base, tokens[:i + 1]))
                 except KeyError:
                     raise SweepError(f"{tok}: unknown scenario field") from None
+                if node[tok] is None:
+                    raise SweepError(f"{tok}: not set in the scenario, so it has no element "
+                                     f"[{nxt}]; sweep the whole field instead")
         node = node[tok]
     last = tokens[-1]
     if isinstance(last, int):
@@ -274,7 +277,8 @@ class Sweep:
             raw["seed"] = seed
         for path, spec in self.random.items():
             tokens = parse_path(path)
-            set_field(raw, self.base, tokens, spec.draw(seed, get_field(point_sc, tokens)))
+            base = get_field(point_sc, tokens) if spec.kind == "scale" else None
+            set_field(raw, self.base, tokens, spec.draw(seed, base))
         try:
             sc = point_sc if not (has_seed or self.random) else scenario_from_dict(raw)
         except ScenarioError as exc:
@@ -332,10 +336,11 @@ def _random_spec(path: str, spec: Any, base_raw: dict[str, Any], base: Scenario)
     if not isinstance(args, list) or (kind != "choice" and len(args) != 2) or not args:
         raise SweepError(f"{where}: expected " + (
             "a non-empty list of values" if kind == "choice" else "a list of two numbers"))
+    known = True
     try:
         base_value = get_field(base, parse_path(path))
     except KeyError:
-        base_value = None  # reported by the value check below
+        base_value, known = None, False  # reported by the value check below
     if kind == "choice":
         for i, v in enumerate(args):
             _check_value(base_raw, base, path, v, f"{where}[{i}]")
@@ -351,6 +356,9 @@ def _random_spec(path: str, spec: Any, base_raw: dict[str, Any], base: Scenario)
         if kind == "loguniform" and lo <= 0:
             raise SweepError(f"{where}[0]: loguniform needs lo > 0, got {lo!r}")
         ends = [lo, hi]
+    if kind == "scale" and base_value is None and known:
+        raise SweepError(f"{where}: scale multiplies the scenario's value, and {path} has none "
+                         "(set it in the scenario, or use uniform)")
     if isinstance(base_value, bool) or isinstance(base_value, int) or (
             kind != "scale" and isinstance(base_value, list | str)):
         raise SweepError(f"{where}: {path} is not a real number; use choice = [...] (or an "
