@@ -1,4 +1,4 @@
-"""Command line: ``pushmpc run | bench | reproduce``.
+"""Command line: ``pushmpc run | bench | reproduce | sweep``.
 
 Bad input anywhere exits with code 2 and one clear line on stderr, and leaves no output folder.
 """
@@ -159,6 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
     from pushmpc.ros.commands import add_ros_parser  # rospy is imported only when a node runs
 
     add_ros_parser(sub)
+
+    from pushmpc.sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub)
     return p
 
 
