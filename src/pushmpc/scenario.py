@@ -7,6 +7,7 @@ and the allowed values. SI units everywhere: metres, seconds, kilograms, radians
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 import types
@@ -90,6 +91,12 @@ _SECTIONS = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
              "controller": MPCSettings, "mujoco": MujocoSettings}
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a dataclass (cached: resolving them dominates a load)."""
+    return get_type_hints(cls)
+
+
 def _range_text(meta: dict[str, Any]) -> str:
     lo, hi = meta.get("lo"), meta.get("hi")
     if lo is None and hi is None:
@@ -118,7 +125,7 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
     if not isinstance(data, dict):
         raise ScenarioError(f"{prefix}: expected a table, got {data!r}")
     known = {f.name: f for f in fields(cls)}
-    hints = get_type_hints(cls)
+    hints = _type_hints(cls)
     for key in data:
         full_key = f"{prefix}.{key}" if prefix else str(key)
         if key not in known and full_key in _RENAMED:
