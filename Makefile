@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test test-long lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -23,11 +23,15 @@ $(VENV)/.installed-bench: $(VENV)/.installed
 	touch $@
 
 reproduce: $(VENV)/.installed
-	$(BIN)/pushmpc reproduce --out $(OUT)
+	$(BIN)/pushmpc reproduce --out $(OUT) --overwrite
 
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest -q
+
+# The property-based tests on >= 5,000 examples each (scenario loader, CLI path handling).
+test-long: $(VENV)/.installed-test
+	PUSHMPC_HYPOTHESIS_LONG=1 $(BIN)/python -m pytest -q -m hypothesis_long
 
 lint: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[dev]'

@@ -167,13 +167,13 @@ def test_unknown_key_in_section() -> None:
 @pytest.mark.parametrize(
     ("path", "value", "allowed"),
     [
-        ("object.mass", 0.0, "(0.0, 1000.0]"),
-        ("object.mass", -1.0, "(0.0, 1000.0]"),
+        ("object.mass", 0.0, "[0.01, 1000.0]"),
+        ("object.mass", -1.0, "[0.01, 1000.0]"),
         ("object.mu_pusher", 3.5, "[0.0, 3.0]"),
         ("controller.horizon", 1, "[2, 500]"),
         ("controller.Ts", 5.0, "[0.001, 2.0]"),
-        ("duration", 0.0, "(0.0, 100000.0]"),
-        ("robot.max_speed", 11.0, "(0.0, 10.0]"),
+        ("duration", 0.0, "[0.01, 100000.0]"),
+        ("robot.max_speed", 11.0, "[0.01, 10.0]"),
     ],
 )
 def test_out_of_range_names_field_and_range(path: str, value, allowed: str) -> None:
@@ -382,3 +382,131 @@ def test_no_source_file_over_600_lines() -> None:
     long = {str(f.relative_to(root)): n for f in root.rglob("*.py")
             if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
     assert not long, long
+
+
+# --------------------------------------------------------------------------- issue 9: bad input
+
+
+@pytest.mark.parametrize(("path", "value"), [
+    ("object.mass", 1e-300), ("object.mass", 5e-324), ("object.mu_ground", 5e-324),
+    ("object.mu_pusher", 5e-324), ("object.mu_pusher", 1e-12), ("robot.bumper_width", 1e-300),
+    ("robot.wheel_radius", 1e-4), ("robot.mass", 1e-12), ("robot.body_height", 1e-300),
+    ("task.speed", 1e-300), ("mujoco.wheel_torque", 1e-300), ("controller.slack_weight", 1e-9),
+])
+def test_absurdly_tiny_values_are_refused(path: str, value: float) -> None:
+    """Denormal or 1e-300 masses, frictions, widths crashed later with ValueError or
+    ZeroDivisionError, or broke the MuJoCo compile (issue 9): refused at load, naming the
+    field."""
+    msg = _error(_with(path, value))
+    assert msg.startswith(f"{path}:") and ("out of range" in msg or "subnormal" in msg
+                                           or "too small" in msg)
+
+
+def test_subnormals_refused_even_where_zero_is_allowed() -> None:
+    msg = _error(_with("task.object_offset", 5e-324))
+    assert msg.startswith("task.object_offset:") and "subnormal" in msg
+    msg = _error(_with("controller.Q", [5e-324, 1, 1, 1, 1]))
+    assert msg.startswith("controller.Q[0]:")
+    assert scenario_from_dict(_with("task.object_offset", 0.0)).task.object_offset == 0.0
+    assert scenario_from_dict(_with("task.object_offset", -1e-200)).task.object_offset == -1e-200
+
+
+def test_tiny_segments_refused_and_zero_still_means_unset() -> None:
+    msg = _error({"task": {"segments": [{"kind": "line", "length": 1e-300}]}})
+    assert msg.startswith("task.segments[0].length:") and "0 or a magnitude >= 0.01" in msg
+    msg = _error({"task": {"segments": [{"kind": "arc", "radius": 2.0, "angle_deg": 1e-3}]}})
+    assert msg.startswith("task.segments[0].angle_deg:")
+    ok = scenario_from_dict({"task": {"segments": [{"kind": "line", "length": 0.01},
+                                                   {"kind": "arc", "radius": 2.0,
+                                                    "angle_deg": -0.1}]}})
+    assert ok.task.segments[1].angle_deg == -0.1 and ok.task.segments[0].radius == 0.0
+
+
+def test_huge_integer_for_a_float_field_is_one_line() -> None:
+    msg = _error(_with("task.start", [10**400, 0, 0]))
+    assert msg.startswith("task.start[0]:") and "out of range" in msg and len(msg) < 200
+
+
+def test_control_steps_and_speed_limits_across_fields() -> None:
+    msg = _error({**_with("controller.Ts", 0.001), "duration": 1000.0})
+    assert msg.startswith("duration:") and "1000000 control steps" in msg and "200000" in msg
+    data = _with("task.speed", 1.5)
+    data["robot"] = {"max_speed": 1.0}
+    msg = _error(data)
+    assert msg.startswith("task.speed:") and "robot.max_speed = 1 m/s" in msg
+
+
+def test_goal_task_time_limit_is_duration_or_the_goal_default() -> None:
+    from pushmpc.scenario import GOAL_DEFAULT_DURATION
+
+    goal = {"task": {"goal": [1.0, 0.0, 0.0]}}
+    assert scenario_from_dict(goal).duration == GOAL_DEFAULT_DURATION == 600.0
+    assert scenario_from_dict({**goal, "duration": 45.0}).duration == 45.0
+    assert scenario_from_dict(_minimal()).duration == 30.0  # path tasks keep 30 s
+
+
+def test_non_utf8_file_is_one_line(tmp_path: Path) -> None:
+    p = tmp_path / "latin1.toml"
+    p.write_bytes('name = "café"\n'.encode("latin-1"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    msg = str(info.value)
+    assert "not UTF-8" in msg and "0xe9" in msg and "line 1" in msg and "\n" not in msg
+    p.write_bytes(b"\xef\xbb\xbf" + VALID_TOML.encode())  # a UTF-8 byte-order mark is fine
+    assert load_scenario(p).name == "straight-then-left"
+
+
+@pytest.mark.parametrize("text", [
+    "a = " + "{b = " * 5000 + "1" + "}" * 5000,
+    "a = " + "[" * 5000 + "]" * 5000,
+    "[robot]\nmass = " + "[" * 3000 + "]" * 3000,
+])
+def test_deeply_nested_file_is_one_line(tmp_path: Path, text: str) -> None:
+    """5,000 levels of nested tables raised RecursionError (issue 9)."""
+    p = tmp_path / "deep.toml"
+    p.write_text(text + "\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300
+
+
+def test_deep_table_value_message_is_short() -> None:
+    deep: dict = {}
+    cur = deep
+    for _ in range(900):
+        cur["a"] = {}
+        cur = cur["a"]
+    msg = _error({**_minimal(), "name": deep})
+    assert msg.startswith("name: expected a string") and len(msg) < 200
+
+
+def test_fifo_and_devices_are_refused_without_blocking(tmp_path: Path) -> None:
+    """A FIFO as the scenario blocked forever (issue 9): only regular files are read."""
+    import os
+    import threading
+
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    errors: list[str] = []
+
+    def load() -> None:
+        try:
+            load_scenario(fifo)
+        except ScenarioError as exc:
+            errors.append(str(exc))
+
+    th = threading.Thread(target=load, daemon=True)
+    th.start()
+    th.join(timeout=10)
+    if th.is_alive():  # unblock the reader before failing
+        with open(fifo, "w"):
+            pass
+        pytest.fail("load_scenario blocked on a FIFO")
+    assert errors and "not a regular file" in errors[0]
+    for dev in ("/dev/zero", "/dev/null"):
+        with pytest.raises(ScenarioError, match="not a regular file"):
+            load_scenario(dev)
+    with pytest.raises(ScenarioError, match="a folder"):
+        load_scenario(tmp_path)
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario("a\0b.toml")

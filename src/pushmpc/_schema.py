@@ -17,13 +17,18 @@ __all__ = ["param"]
 def param(default: Any = MISSING, doc: str = "", *, lo: float | None = None,
           hi: float | None = None, lo_open: bool = False,
           choices: tuple[str, ...] | None = None, n: int | None = None,
-          factory: Any = MISSING) -> Any:
+          factory: Any = MISSING, min_abs: float | None = None) -> Any:
     """A dataclass field with validation metadata.
 
     ``lo``/``hi`` bound numbers (``lo_open``: the lower bound is excluded), ``choices`` lists the
     allowed strings, ``n`` is the length of a tuple of numbers, ``factory`` a default factory.
+    ``min_abs``: a value that is not zero must be at least this in magnitude (for fields where 0
+    means "none" but a tiny non-zero value is meaningless, e.g. a friction of 5e-324).
+    Independently of the bounds, :mod:`pushmpc.scenario` refuses subnormal floats
+    (0 < |x| < 2.2e-308) everywhere.
     """
-    meta = {"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "n": n}
+    meta = {"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "n": n,
+            "min_abs": min_abs}
     if factory is not MISSING:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)

@@ -1,28 +1,45 @@
 """Command line: ``pushmpc run | bench | reproduce``.
 
-Bad input anywhere exits with code 2 and one clear line on stderr, and leaves no output folder.
+Exit codes: 0 the job completed; 2 bad input (one line on stderr naming the field or flag and
+the allowed values; nothing written); 3 the run started but could not finish its task (one line
+saying why; the output folder is still written, its summary.json has ``"status": "failed"`` and
+the reason); 1 an unexpected internal error (one line; ``--debug`` shows the traceback);
+130/143 interrupted by SIGINT/SIGTERM (the temporary output folder is removed). Output folders
+never replace a user's files (:mod:`pushmpc.outfolder`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
+import signal
 import sys
-import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import NoReturn
+from types import FrameType
+from typing import Any, NoReturn
 
 from pushmpc.control.settings import QP_SOLVERS
+from pushmpc.interfaces import TaskFailed
+from pushmpc.outfolder import OutputError, OutputFolder, default_out
 from pushmpc.scenario import ScenarioError, check_scenario, load_scenario
 
 __all__ = ["main"]
 
+#: ``bench --steps`` bounds (5 warm-up steps are dropped before timing).
+BENCH_STEPS = (10, 10_000)
+#: ``bench --horizons`` bounds (the QP needs a horizon of at least 2).
+BENCH_HORIZONS = (2, 500)
+
 
 class UsageError(Exception):
     """Bad command-line input (exit code 2)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every cleanup that handles SIGINT handles it too."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,27 +47,32 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _prepare_out(out: Path) -> Path:
-    """A fresh temporary folder beside ``out``; renamed into place when the job succeeds."""
-    parent = out.resolve().parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create output folder {out}: {exc.strerror}") from None
-    return Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split()) or type(text).__name__
 
 
-def _commit_out(tmp: Path, out: Path) -> None:
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; give it the usual permissions
-    if out.exists():
-        shutil.rmtree(out)
-    tmp.rename(out)
+def _write_failure(exc: TaskFailed, sc: Any, tmp: Path) -> None:
+    """The outputs of a run that could not finish: the log up to the failure if there is one,
+    else a summary with the status and the reason only."""
+    from pushmpc.experiments.io import write_json, write_run
+
+    partial = getattr(exc, "partial_result", None)
+    if partial is not None:
+        try:
+            write_run(partial, tmp)
+            return
+        except Exception:  # the figure of a broken run must not hide why it failed
+            for f in tmp.iterdir():
+                if f.is_file():
+                    f.unlink()
+    write_json(tmp / "summary.json", {
+        "status": "failed", "reason": _one_line(exc), "scenario": sc.name, "plant": sc.plant,
+        "pushing_constraint": sc.controller.pushing_constraint})
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    sc = load_scenario(args.scenario)
+    scenario = Path(args.scenario)
+    sc = load_scenario(scenario)
     if args.plant:
         sc = replace(sc, plant=args.plant)
     if args.no_constraint:
@@ -58,26 +80,33 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_scenario(sc)
     if args.video and sc.plant != "mujoco":
         raise UsageError("--video needs the MuJoCo plant (--plant mujoco)")
-    out = Path(args.out) if args.out else Path("runs") / sc.name
+    out = Path(args.out) if args.out is not None else default_out(sc.name)
+    folder = OutputFolder(out, overwrite=args.overwrite, scenario=scenario,
+                          flag="--out" if args.out is not None else "--out (default runs/NAME)")
     from pushmpc.experiments.io import write_run
     from pushmpc.simulation import make_plant, simulate
 
-    tmp = _prepare_out(out)
-    try:
-        with make_plant(sc, render=True) if args.video else make_plant(sc) as plant:
-            res = simulate(sc, plant=plant, progress=True)
-            extra = {}
-            if args.video:
-                from pushmpc.plants.render import write_video
+    failure: TaskFailed | None = None
+    with folder:
+        tmp = folder.tmp
+        assert tmp is not None
+        try:
+            with make_plant(sc, render=True) if args.video else make_plant(sc) as plant:
+                res = simulate(sc, plant=plant, progress=True)
+                extra = {}
+                if args.video:
+                    from pushmpc.plants.render import write_video
 
-                frames = plant.frames  # type: ignore[attr-defined]
-                path = write_video(frames, tmp / "run.mp4", fps=1.0 / sc.controller.Ts)
-                extra["video"] = path.name
-        write_run(res, tmp, extra)
-        _commit_out(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+                    frames = plant.frames  # type: ignore[attr-defined]
+                    path = write_video(frames, tmp / "run.mp4", fps=1.0 / sc.controller.Ts)
+                    extra["video"] = path.name
+            write_run(res, tmp, extra)
+        except TaskFailed as exc:
+            failure = exc
+            _write_failure(exc, sc, tmp)
+        folder.commit()
+    if failure is not None:
+        raise RunFailed(f"{_one_line(failure)} (outputs so far in {out})") from failure
     s = res.summary
     head = (f"{sc.name}: {s['pushes']} pushes, " if res.task is not None else f"{sc.name}: ")
     print(f"{head}final position error {s['final_position_error_m']:.4f} m, "
@@ -88,19 +117,30 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_bench(args: argparse.Namespace) -> int:
+def _int_in(flag: str, lo: int, hi: int, text: str) -> int:
     try:
-        horizons = [int(h) for h in args.horizons.split(",") if h.strip()]
+        value = int(text)
     except ValueError:
-        msg = f"--horizons: expected comma-separated integers, got {args.horizons!r}"
-        raise UsageError(msg) from None
-    if not horizons or any(h < 1 or h > 500 for h in horizons):
-        raise UsageError("--horizons: each horizon must be in [1, 500]")
-    from pushmpc.experiments.bench import bench_horizons
+        raise UsageError(f"{flag}: expected an integer in [{lo}, {hi}], got {text!r}") from None
+    if not lo <= value <= hi:
+        raise UsageError(f"{flag}: {value} is out of range, allowed [{lo}, {hi}]")
+    return value
 
-    rows = bench_horizons(horizons, solver=args.solver, steps=args.steps)
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    lo, hi = BENCH_HORIZONS
+    parts = [h.strip() for h in args.horizons.split(",") if h.strip()]
+    if not parts or len(parts) > 20:
+        raise UsageError(f"--horizons: expected 1 to 20 comma-separated integers in [{lo}, {hi}],"
+                         f" got {args.horizons!r}")
+    horizons = [_int_in("--horizons", lo, hi, h) for h in parts]
+    steps = _int_in("--steps", *BENCH_STEPS, args.steps)
+    from pushmpc.experiments.bench import bench_horizons
+    from pushmpc.experiments.io import strict_json
+
+    rows = bench_horizons(horizons, solver=args.solver, steps=steps)
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(json.dumps(strict_json(rows), indent=2, allow_nan=False))
     else:
         print(f"{'p':>4} {'median ms':>10} {'p99 ms':>8} {'solve median ms':>16} {'iters':>6}")
         for r in rows:
@@ -110,54 +150,131 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from pushmpc.experiments.io import write_json
     from pushmpc.experiments.reproduce import reproduce
 
     out = Path(args.out)
-    tmp = _prepare_out(out)
-    try:
-        reproduce(tmp, quick=args.quick, plant=args.plant, final_dir=out)
-        _commit_out(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    failure: TaskFailed | None = None
+    with OutputFolder(out, overwrite=args.overwrite, command="reproduce") as folder:
+        tmp = folder.tmp
+        assert tmp is not None
+        try:
+            reproduce(tmp, quick=args.quick, plant=args.plant, final_dir=out)
+            status: dict[str, Any] = {"status": "completed", "report": "report.md",
+                                      "results": "results.json"}
+        except TaskFailed as exc:
+            failure = exc
+            status = {"status": "failed", "reason": _one_line(exc)}
+        results = tmp / "results.json"
+        if results.is_file():  # strict JSON: NaN/Infinity -> null, with a note
+            write_json(results, json.loads(results.read_text()))
+        write_json(tmp / "summary.json", {**status, "plant": args.plant, "quick": args.quick})
+        folder.commit()
+    if failure is not None:
+        raise RunFailed(f"{_one_line(failure)} (outputs so far in {out})") from failure
     return 0
 
 
+class RunFailed(Exception):
+    """The run started but could not finish its task (exit code 3)."""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pushmpc", description="LTV-MPC for pushing with a mobile robot")
+    common = _Parser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of an error")
+    p = _Parser(prog="pushmpc", description="LTV-MPC for pushing with a mobile robot",
+                parents=[common])
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
-    r = sub.add_parser("run", help="run one scenario in closed loop")
+    r = sub.add_parser("run", help="run one scenario in closed loop", parents=[common])
     r.add_argument("scenario", help="scenario TOML file")
-    r.add_argument("--out", help="output folder (default runs/<name>)")
+    r.add_argument("--out", help="output folder (default runs/<slug of name>); must be new or "
+                   "empty")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the files an earlier pushmpc run wrote into --out (only those)")
     r.add_argument("--plant", choices=("quasistatic", "mujoco"), help="override the plant")
     r.add_argument("--no-constraint", action="store_true",
                    help="switch the pushing constraint off (the paper's baseline)")
     r.add_argument("--video", action="store_true", help="write an MP4/GIF (MuJoCo plant)")
     r.set_defaults(func=cmd_run)
-    b = sub.add_parser("bench", help="controller step time per horizon")
-    b.add_argument("--horizons", default="5,10,20,40,80")
+    b = sub.add_parser("bench", help="controller step time per horizon", parents=[common])
+    b.add_argument("--horizons", default="5,10,20,40,80",
+                   help=f"comma-separated horizons in [{BENCH_HORIZONS[0]}, "
+                   f"{BENCH_HORIZONS[1]}]")
     b.add_argument("--solver", choices=QP_SOLVERS, default="piqp")
-    b.add_argument("--steps", type=int, default=200, help="timed steps per horizon")
+    b.add_argument("--steps", default="200", help=f"closed-loop steps per horizon, in "
+                   f"[{BENCH_STEPS[0]}, {BENCH_STEPS[1]}] (the first 5 are not timed)")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
-    rp = sub.add_parser("reproduce", help="reproduce the paper's experiments with a report")
-    rp.add_argument("--out", default="runs/reproduce")
+    rp = sub.add_parser("reproduce", help="reproduce the paper's experiments with a report",
+                        parents=[common])
+    rp.add_argument("--out", default="runs/reproduce", help="output folder; must be new or empty")
+    rp.add_argument("--overwrite", action="store_true",
+                    help="replace the files an earlier pushmpc run wrote into --out (only those)")
     rp.add_argument("--quick", action="store_true", help="shorter paths, fewer offsets")
     rp.add_argument("--plant", choices=("quasistatic", "mujoco"), default="mujoco")
     rp.set_defaults(func=cmd_reproduce)
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+@contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` (once) while the command runs, so the temporary
+    output folder is removed as for Ctrl-C."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired = False
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        nonlocal fired
+        if not fired:  # a second SIGTERM while cleaning up is ignored
+            fired = True
+            raise Terminated()
+
+    old = signal.signal(signal.SIGTERM, handler)
     try:
-        args = build_parser().parse_args(argv)
-        return int(args.func(args))
-    except (UsageError, ScenarioError) as exc:
-        print(f"pushmpc: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("pushmpc: interrupted", file=sys.stderr)
-        return 130
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _say(text: str) -> None:
+    print(f"pushmpc: {_one_line(text)}", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``pushmpc`` command; returns the exit code (see the module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    with _sigterm_raises():
+        try:
+            args = build_parser().parse_args(argv)
+            return int(args.func(args))
+        except (UsageError, ScenarioError, OutputError) as exc:
+            if debug:
+                raise
+            _say(f"error: {exc}")
+            return 2
+        except (RunFailed, TaskFailed) as exc:
+            if debug:
+                raise
+            _say(f"failed: {exc}")
+            return 3
+        except Terminated:
+            _say("terminated (SIGTERM); nothing was written")
+            return 143
+        except KeyboardInterrupt:
+            _say("interrupted; nothing was written")
+            return 130
+        except Exception as exc:
+            if debug:
+                raise
+            _say(f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for the "
+                 "traceback)")
+            return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,6 +8,10 @@ and the allowed values. SI units everywhere: metres, seconds, kilograms, radians
 from __future__ import annotations
 
 import math
+import os
+import reprlib
+import stat
+import sys
 import tomllib
 import types
 from dataclasses import MISSING, dataclass, field, fields, replace
@@ -20,6 +24,7 @@ from pushmpc.model.params import ObjectParams, RobotParams, Segment
 from pushmpc.plants.settings import MujocoSettings
 
 __all__ = [
+    "GOAL_DEFAULT_DURATION",
     "MPCSettings",
     "MujocoSettings",
     "ObjectParams",
@@ -49,9 +54,9 @@ _RENAMED = {
 class TaskSpec:
     """What to push where: a path of segments driven with a smooth speed profile."""
 
-    speed: float = _f(0.15, "cruise speed of the reference [m/s]", lo=0.0, lo_open=True, hi=2.0)
+    speed: float = _f(0.15, "cruise speed of the reference [m/s]", lo=0.01, hi=2.0)
     ramp_time: float = _f(3.0, "time to reach/leave the cruise speed (no acceleration jumps) [s]",
-                          lo=0.0, lo_open=True, hi=100.0)
+                          lo=0.01, hi=100.0)
     start: tuple[float, float, float] = _f((0.0, 0.0, 0.0),
                                            "object start pose of the reference (x, y, θ) [m, rad]",
                                            lo=-1e4, hi=1e4, n=3)
@@ -74,7 +79,9 @@ class Scenario:
 
     name: str = _f("scenario", "name used in outputs")
     plant: str = _f("quasistatic", "physics plant", choices=("quasistatic", "mujoco"))
-    duration: float = _f(30.0, "simulated time [s]", lo=0.0, lo_open=True, hi=1e5)
+    duration: float = _f(30.0, "simulated time of a path task; time limit of a goal task, which "
+                         "ends when its last push is done (default for a goal task: "
+                         "GOAL_DEFAULT_DURATION = 600 s) [s]", lo=0.01, hi=1e5)
     robot: RobotParams = field(default_factory=RobotParams)
     object: ObjectParams = field(default_factory=ObjectParams)
     task: TaskSpec = field(default_factory=TaskSpec)
@@ -84,6 +91,34 @@ class Scenario:
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
         return replace(self, **changes)
+
+
+#: Time limit of a goal task (``task.goal``) whose file does not set ``duration`` [s]: about five
+#: times the paper's three-push task (≈ 115 s simulated). A path task's default stays 30 s.
+GOAL_DEFAULT_DURATION = 600.0
+#: At most this many control steps per run (``duration / controller.Ts``): bounds memory/time.
+MAX_CONTROL_STEPS = 200_000
+#: Scenario files larger than this are refused unread [bytes].
+MAX_FILE_BYTES = 16 * 2**20
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlevel = 3
+
+
+def _short(value: Any) -> str:
+    """A bounded ``repr`` for error messages (deeply nested or huge values stay one short line)."""
+    try:
+        return _REPR.repr(value).replace("\n", " ")
+    except (RecursionError, ValueError):  # pragma: no cover - reprlib bounds the depth
+        return f"<{type(value).__name__}>"
+
+
+def _key(key: Any) -> str:
+    """A key as written in messages: itself if short and printable, else a bounded repr."""
+    if isinstance(key, str) and key.isprintable() and len(key) <= 60:
+        return key
+    return _short(key)
 
 
 _SECTIONS = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
@@ -100,23 +135,35 @@ def _range_text(meta: dict[str, Any]) -> str:
 
 def _check_number(name: str, value: Any, kind: type, meta: dict[str, Any]) -> float | int:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ScenarioError(f"{name}: expected a number, got {value!r}")
+        raise ScenarioError(f"{name}: expected a number, got {_short(value)}")
     if kind is int:
         if not isinstance(value, int):
-            raise ScenarioError(f"{name}: expected an integer, got {value!r}")
-    elif not math.isfinite(value):
+            raise ScenarioError(f"{name}: expected an integer, got {_short(value)}")
+    elif isinstance(value, float) and not math.isfinite(value):
         raise ScenarioError(f"{name}: must be finite, got {value!r}")
     lo, hi = meta.get("lo"), meta.get("hi")
     bad = (lo is not None and (value < lo or (meta.get("lo_open") and value == lo))) or (
         hi is not None and value > hi)
     if bad:
-        raise ScenarioError(f"{name}: {value!r} is out of range, allowed {_range_text(meta)}")
-    return kind(value)
+        raise ScenarioError(f"{name}: {_short(value)} is out of range, allowed "
+                            f"{_range_text(meta)}")
+    try:
+        number = kind(value)
+    except OverflowError:  # an integer too large for a float, with no upper bound declared
+        raise ScenarioError(f"{name}: {_short(value)} is too large") from None
+    if kind is float and 0.0 < abs(number) < sys.float_info.min:
+        raise ScenarioError(f"{name}: {value!r} is subnormal (denormal); use 0 or a value of "
+                            f"magnitude >= {sys.float_info.min:.3g}, allowed {_range_text(meta)}")
+    min_abs = meta.get("min_abs")
+    if min_abs is not None and number != 0 and abs(number) < min_abs:
+        raise ScenarioError(f"{name}: {value!r} is too small to mean anything; allowed 0 or a "
+                            f"magnitude >= {min_abs:g} within {_range_text(meta)}")
+    return number
 
 
 def _build(cls: type, data: Any, prefix: str) -> Any:
     if not isinstance(data, dict):
-        raise ScenarioError(f"{prefix}: expected a table, got {data!r}")
+        raise ScenarioError(f"{prefix}: expected a table, got {_short(data)}")
     known = {f.name: f for f in fields(cls)}
     hints = get_type_hints(cls)
     for key in data:
@@ -125,7 +172,7 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             raise ScenarioError(f"{full_key}: {_RENAMED[full_key]}")
         if key not in known:
             raise ScenarioError(
-                f"{prefix + '.' if prefix else ''}{key}: unknown key; allowed: "
+                f"{prefix + '.' if prefix else ''}{_key(key)}: unknown key; allowed: "
                 + ", ".join(sorted(known)))
     kwargs: dict[str, Any] = {}
     for name, f in known.items():
@@ -151,19 +198,20 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         if origin is tuple:
             n = meta["n"]
             if not isinstance(value, list) or len(value) != n:
-                raise ScenarioError(f"{full}: expected a list of {n} numbers, got {value!r}")
+                raise ScenarioError(f"{full}: expected a list of {n} numbers, got {_short(value)}")
             kwargs[name] = tuple(
                 _check_number(f"{full}[{i}]", x, float, meta) for i, x in enumerate(value))
         elif ftype is bool:
             if not isinstance(value, bool):
-                raise ScenarioError(f"{full}: expected true or false, got {value!r}")
+                raise ScenarioError(f"{full}: expected true or false, got {_short(value)}")
             kwargs[name] = value
         elif ftype is str:
             if not isinstance(value, str):
-                raise ScenarioError(f"{full}: expected a string, got {value!r}")
+                raise ScenarioError(f"{full}: expected a string, got {_short(value)}")
             if meta.get("choices") and value not in meta["choices"]:
                 allowed = ", ".join(meta["choices"])
-                raise ScenarioError(f"{full}: {value!r} is not allowed; choose one of {allowed}")
+                raise ScenarioError(f"{full}: {_short(value)} is not allowed; choose one of "
+                                    f"{allowed}")
             kwargs[name] = value
         elif ftype in (int, float):
             kwargs[name] = _check_number(full, value, ftype, meta)
@@ -200,16 +248,29 @@ def check_scenario(sc: Scenario) -> None:
             raise ScenarioError(
                 f"mujoco.timestep: the control period controller.Ts = {sc.controller.Ts} s must "
                 f"be a whole multiple of it (got {sc.mujoco.timestep} s)")
+    _check_limits(sc)
+
+
+def _check_limits(sc: Scenario) -> None:
+    """Numeric checks across sections: what the run can do in bounded time and memory."""
+    steps = sc.duration / sc.controller.Ts
+    if steps > MAX_CONTROL_STEPS:
+        raise ScenarioError(
+            f"duration: {sc.duration:g} s is {steps:.0f} control steps of controller.Ts = "
+            f"{sc.controller.Ts:g} s; at most {MAX_CONTROL_STEPS} allowed")
+    if sc.task.speed > sc.robot.max_speed:
+        raise ScenarioError(f"task.speed: {sc.task.speed:g} m/s exceeds the robot's limit "
+                            f"robot.max_speed = {sc.robot.max_speed:g} m/s")
 
 
 def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario`."""
     if not isinstance(data, dict):
-        raise ScenarioError(f"scenario: expected a table, got {data!r}")
+        raise ScenarioError(f"scenario: expected a table, got {_short(data)}")
     data = dict(data)
     task = data.get("task", {})
     if not isinstance(task, dict):
-        raise ScenarioError(f"task: expected a table, got {task!r}")
+        raise ScenarioError(f"task: expected a table, got {_short(task)}")
     task = dict(task)
     if "segments" in task and "goal" in task:
         raise ScenarioError("task.goal: give either task.goal (automatic multi-push plan) or "
@@ -218,20 +279,59 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
         raise ScenarioError("task.segments: required (at least one [[task.segments]] table), "
                             "or task.goal for an automatic multi-push plan")
     data["task"] = task
+    if "goal" in task and "duration" not in data:
+        data["duration"] = GOAL_DEFAULT_DURATION
     sc = _build(Scenario, data, "")
     check_scenario(sc)
     return sc
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file."""
+    """Read and validate a scenario TOML file.
+
+    Only a regular file is read (checked before opening, so a FIFO or a device never blocks),
+    at most :data:`MAX_FILE_BYTES`; it must be UTF-8 (a leading byte-order mark is accepted).
+    Every failure is a one-line :class:`ScenarioError`.
+    """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario file {p}: {exc.strerror}") from None
+    text = _read_text(p)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{p}: invalid TOML for a scenario: tables or arrays nested too "
+                            "deeply") from None
     return scenario_from_dict(data)
+
+
+def _read_text(p: Path) -> str:
+    text = str(p)
+    shown = text if text.isprintable() and len(text) <= 300 else ascii(text[:300])
+    where = f"cannot read scenario file {shown}"
+    try:
+        st = os.stat(p)
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        raise ScenarioError(f"{where}: {getattr(exc, 'strerror', None) or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise ScenarioError(f"{where}: {kind} (a scenario is a .toml file)")
+    if st.st_size > MAX_FILE_BYTES:
+        raise ScenarioError(f"{where}: {st.st_size} bytes, more than the {MAX_FILE_BYTES} "
+                            "allowed for a scenario file")
+    try:  # O_NONBLOCK: if the path was swapped for a FIFO since the stat, do not wait on it
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise ScenarioError(f"{where}: not a regular file (a scenario is a .toml file)")
+            blob = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ScenarioError(f"{where}: {exc.strerror}") from None
+    if len(blob) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{where}: more than the {MAX_FILE_BYTES} bytes allowed")
+    try:
+        return blob.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = blob.count(b"\n", 0, exc.start) + 1
+        raise ScenarioError(f"{p}: not UTF-8 text (byte 0x{blob[exc.start]:02x} on line {line}); "
+                            "save the scenario file as UTF-8") from None

@@ -14,13 +14,20 @@ plant, the controller and the task take, and runs them::
 :func:`simulate` is exactly that loop, logged (:class:`RunLogger`, :data:`LOG_COLUMNS`) and
 summarised (:func:`pushmpc.experiments.metrics.summarize`); a manual loop gives the same
 trajectory. A path task runs ``duration / Ts + 1`` control steps (the last one measures the
-final state); a goal task runs until the task reports ``done``.
+final state); a goal task runs until the task reports ``done``, and ``duration`` is its time
+limit (:class:`~pushmpc.planning.TaskTimeoutError` past it).
+
+A run that cannot finish its task raises a :class:`~pushmpc.interfaces.TaskFailed` subclass
+(no plan, contact lost, time limit); the exception carries the run up to the failure as
+``exc.partial_result`` (a :class:`SimulationResult` with ``failure`` set; None if it failed
+before the first step), so the command line can still write the log.
 """
 
 from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -31,12 +38,12 @@ from numpy.typing import NDArray
 from pushmpc.control.mpc import LTVMPC
 from pushmpc.experiments.metrics import CONTACT_GAP_TOL, phase_summaries, summarize
 from pushmpc.geometry import bumper_gap, pose_ahead, relative_pose
-from pushmpc.interfaces import ControlStep, Measurement, Plant, Policy
+from pushmpc.interfaces import ControlStep, Measurement, Plant, Policy, TaskFailed
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
 from pushmpc.planning.footprint import footprint_clearance
 from pushmpc.planning.pushes import PushAction
-from pushmpc.planning.task import ManipulationSettings, ManipulationTask
+from pushmpc.planning.task import ManipulationSettings, ManipulationTask, TaskTimeoutError
 from pushmpc.plants import create_plant
 from pushmpc.reference import PathReference
 from pushmpc.scenario import Scenario, ScenarioError
@@ -204,6 +211,8 @@ class SimulationResult:
     policy: Policy
     wall_time_s: float
     extra: dict[str, Any] = field(default_factory=dict)
+    failure: str | None = None
+    """Why the run could not finish its task (None: it completed)."""
 
     @property
     def task(self) -> ManipulationTask | None:
@@ -237,13 +246,11 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
         plant = make_plant(sc)
     Ts = sc.controller.Ts
     n = round(sc.duration / Ts) + 1
-    if goal_task:
-        max_duration = getattr(getattr(policy, "settings", None), "max_duration", sc.duration)
-        n = round(max_duration / Ts) + 2
     logger = RunLogger(sc.robot, sc.object)
     bar = loop_progress(progress, total=None if goal_task else n,
                         label=f"{sc.name} ({sc.plant})")
     t0 = time.perf_counter()
+    meas: Measurement | None = None
     try:
         meas = plant.reset()
         for k in range(n):
@@ -253,17 +260,36 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
             if step.done or (not goal_task and k == n - 1):
                 break
             meas = plant.step(step.command)
-        else:  # pragma: no cover - the task raises TaskTimeoutError first
-            raise RuntimeError(f"{sc.name}: the task did not finish in {n} steps")
+        else:  # only a goal task gets here: not done within its time limit
+            raise TaskTimeoutError(f"the task did not finish within duration = {sc.duration:g} s "
+                                   f"(phase {getattr(policy, 'phase', '?')})")
+    except TaskFailed as exc:
+        if meas is not None and len(logger):
+            res = _result(sc, logger, policy, meas, time.perf_counter() - t0, partial=True)
+            exc.partial_result = replace(res, failure=str(exc))  # type: ignore[attr-defined]
+        raise
     finally:
         bar.close()
         if own:
             plant.close()
-    wall = time.perf_counter() - t0
+    assert meas is not None
+    return _result(sc, logger, policy, meas, time.perf_counter() - t0)
+
+
+def _result(sc: Scenario, logger: RunLogger, policy: Policy, meas: Measurement, wall: float,
+            partial: bool = False) -> SimulationResult:
+    """Log arrays and summary of a run (``partial``: of a failed run, never raising)."""
     log = logger.arrays()
-    summary = summarize(log, Ts)
-    if isinstance(policy, ManipulationTask):
-        summary.update(task_summary(policy, log, Ts))
+    try:
+        with warnings.catch_warnings():  # e.g. NaN slack of every step when every QP failed
+            warnings.simplefilter("ignore", RuntimeWarning)
+            summary = summarize(log, sc.controller.Ts)
+            if isinstance(policy, ManipulationTask):
+                summary.update(task_summary(policy, log, sc.controller.Ts))
+    except Exception:
+        if not partial:
+            raise
+        summary = {}
     return SimulationResult(sc, log, summary, meas, policy, wall)
 
 

@@ -26,14 +26,16 @@ class MPCSettings:
     pushing_constraint: bool = param(True, "enforce the pushing (friction-cone) constraint")
     solver: str = param("piqp", "QP solver backend", choices=QP_SOLVERS)
     Q: tuple[float, float, float, float, float] = param(
-        (15.0, 20.0, 5.0, 1.0, 1.0), "state weights diag(Q)", lo=0.0, hi=1e8, n=5)
-    terminal_scale: float = param(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8)
+        (15.0, 20.0, 5.0, 1.0, 1.0), "state weights diag(Q)", lo=0.0, hi=1e8, n=5,
+        min_abs=1e-9)
+    terminal_scale: float = param(50.0, "P = terminal_scale · Q", lo=0.0, hi=1e8,
+                                 min_abs=1e-9)
     R_u: tuple[float, float, float, float, float, float] = param(
         (0.1, 0.1, 1e-3, 1e-3, 1e-3, 1e-3), "input weights diag(R_u) on (a, ε, f_c)", lo=0.0,
-        hi=1e8, n=6)
+        hi=1e8, n=6, min_abs=1e-9)
     R_du: tuple[float, float] = param((0.1, 0.1), "rate weights diag(R_Δu) on (Δa, Δε)",
-                                      lo=0.0, hi=1e8, n=2)
-    slack_weight: float = param(1e4, "L1 penalty on the pushing slacks", lo=0.0, lo_open=True,
+                                      lo=0.0, hi=1e8, n=2, min_abs=1e-9)
+    slack_weight: float = param(1e4, "L1 penalty on the pushing slacks", lo=1e-3,
                                 hi=1e12)
     qp_tol: float = param(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
     max_iter: int = param(4000, "QP solver iteration limit", lo=10, hi=10**6)

@@ -11,7 +11,8 @@ import numpy as np
 
 from pushmpc.simulation import LOG_COLUMNS, SimulationResult
 
-__all__ = ["json_safe", "write_log_csv", "write_run"]
+__all__ = ["json_safe", "non_finite_fields", "strict_json", "write_json", "write_log_csv",
+           "write_run"]
 
 
 def _cell(x: Any) -> str:
@@ -44,29 +45,75 @@ def json_safe(value: Any) -> Any:
     return value
 
 
+def non_finite_fields(value: Any, prefix: str = "") -> list[str]:
+    """Dotted paths (``phases[2].metrics.max_push_slack``) of the non-finite floats in ``value``."""
+    if isinstance(value, dict):
+        return [p for k, v in value.items()
+                for p in non_finite_fields(v, f"{prefix}.{k}" if prefix else str(k))]
+    if isinstance(value, list | tuple):
+        return [p for i, v in enumerate(value) for p in non_finite_fields(v, f"{prefix}[{i}]")]
+    if isinstance(value, float | np.floating) and not np.isfinite(value):
+        return [prefix]
+    return []
+
+
+def strict_json(value: Any) -> Any:
+    """``value`` as strict JSON data: non-finite floats become null and, for a dict, a
+    ``non_finite`` entry lists the fields that were NaN or ±Infinity (absent if none)."""
+    bad = non_finite_fields(value)
+    safe = json_safe(value)
+    if bad and isinstance(safe, dict):
+        safe["non_finite"] = {"fields": bad, "note": "these values were NaN or ±Infinity and "
+                              "are written as null (strict JSON has no NaN/Infinity)"}
+    return safe
+
+
+def write_json(path: Path, value: Any) -> None:
+    """Write ``value`` as strict JSON (:func:`strict_json`), indented, with a final newline."""
+    path.write_text(json.dumps(strict_json(value), indent=2, allow_nan=False) + "\n")
+
+
+def _title_name(name: str) -> str:
+    """A scenario name safe in a matplotlib title: printable, short, no mathtext ``$``."""
+    text = "".join(c if c.isprintable() else " " for c in name)[:60]
+    return text.replace("$", r"\$") or "scenario"
+
+
 def write_run(result: SimulationResult, out: Path, extra: dict[str, Any] | None = None) -> None:
-    """Write ``summary.json``, ``log.csv`` and ``paths.png`` into ``out`` (must exist)."""
+    """Write ``summary.json``, ``log.csv`` and ``paths.png`` into ``out`` (must exist).
+
+    ``summary.json`` starts with ``status``: ``"completed"``, or ``"failed"`` with the
+    ``reason`` for a run that could not finish its task (``result.failure``); a failed run has
+    the log and the figure up to the failure, or only the summary if it failed before the
+    first step."""
     from pushmpc.viz import plot_manipulation, plot_paths
 
     sc = result.scenario
-    summary = {"scenario": sc.name, "plant": sc.plant,
+    failure = getattr(result, "failure", None)
+    status: dict[str, Any] = {"status": "failed" if failure else "completed"}
+    if failure:
+        status["reason"] = failure
+    summary = {**status, "scenario": sc.name, "plant": sc.plant,
                "pushing_constraint": sc.controller.pushing_constraint,
                "wall_time_s": result.wall_time_s, **result.summary}
     if extra:
         summary.update(extra)
-    text = json.dumps(json_safe(summary), indent=2, allow_nan=False)
-    (out / "summary.json").write_text(text + "\n")
+    write_json(out / "summary.json", summary)
+    if not len(result.log.get("t", ())):
+        return
     write_log_csv(result.log, out / "log.csv")
     task = result.task
     s = result.summary
     body = (sc.robot.body_length, sc.robot.body_width)
+    name = _title_name(sc.name)
     if task is not None:
+        title = (f"{name}: failed" if failure or "final_position_error_m" not in s else
+                 f"{name}: final error {s['final_position_error_m'] * 1e3:.1f} "
+                 f"mm, {s['final_orientation_error_deg']:.2f}°")
         plot_manipulation(result.log, out / "paths.png", sc.object.size, task.goal,
-                          start=task.start, robot_size=body,
-                          title=f"{sc.name}: final error {s['final_position_error_m'] * 1e3:.1f} "
-                                f"mm, {s['final_orientation_error_deg']:.2f}°")
+                          start=task.start, robot_size=body, title=title)
     else:
-        title = (f"{sc.name} — {'with' if sc.controller.pushing_constraint else 'without'} "
-                 "constraint")
+        title = (f"{name} — {'with' if sc.controller.pushing_constraint else 'without'} "
+                 "constraint" + (" (failed)" if failure else ""))
         plot_paths(result.log, out / "paths.png", size=sc.object.size, title=title,
                    robot_size=body)

@@ -21,7 +21,7 @@ class MujocoSettings:
                             "multiple of it", lo=1e-5, hi=0.05)
     iterations: int = param(50, "constraint solver iterations", lo=1, hi=10000)
     noslip_iterations: int = param(10, "no-slip solver iterations", lo=0, hi=10000)
-    wheel_kv: float = param(20.0, "wheel velocity-servo gain [N·m·s/rad]", lo=0.0,
-                            lo_open=True, hi=1e6)
-    wheel_torque: float = param(20.0, "wheel motor torque limit [N·m]", lo=0.0, lo_open=True,
+    wheel_kv: float = param(20.0, "wheel velocity-servo gain [N·m·s/rad]", lo=1e-3,
+                            hi=1e6)
+    wheel_torque: float = param(20.0, "wheel motor torque limit [N·m]", lo=1e-3,
                                 hi=1e6)
