@@ -34,6 +34,7 @@ import hashlib  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import random  # noqa: E402
+import re  # noqa: E402
 import shutil  # noqa: E402
 import signal  # noqa: E402
 import sys  # noqa: E402
@@ -272,7 +273,7 @@ def structural_cases() -> list[Case]:
 
 NAMES = ["..", "", ".", "a/b", "../escape", "/abs/path", "x" * 300, "nul\0name", "~", "runs",
          "-", "--out", "caf\u00e9 \u2603", "new\nline", "  spaced  ", "../../..", "a/../..",
-         ".hidden", "con", "*", "a\\b", "\u202e-rtl", "x/" * 60]
+         ".hidden", "con", "*", "a\\b", "\u202e-rtl", "x/" * 60, "$x^2$", "$\\frac{", "50%"]
 
 
 def name_cases() -> list[Case]:
@@ -410,7 +411,7 @@ def make_sandbox(root: Path, case: Case) -> Path:
 
 def snapshot(root: Path) -> dict[str, str]:
     snap = {}
-    for dirpath, dirnames, filenames in os.walk(root):
+    for dirpath, _dirnames, filenames in os.walk(root):
         for fn in filenames:
             p = Path(dirpath) / fn
             if p.is_fifo() or p.is_symlink():
@@ -439,11 +440,15 @@ def owned_by_pushmpc(root: Path, snap: dict[str, str]) -> set[str]:
     return owned
 
 
+_TEMP = re.compile(r"^\..+\.[A-Za-z0-9_]{8}$")  # a mkdtemp sibling: .<name>.XXXXXXXX
+
+
 def hidden_dirs(root: Path) -> set[str]:
+    """Temporary output folders (``.<name>.XXXXXXXX``, ``.<name>.pushmpc-tmp.XXXXXXXX``)."""
     out = set()
     for dirpath, dirnames, _ in os.walk(root):
         for d in dirnames:
-            if d.startswith("."):
+            if _TEMP.match(d):
                 out.add(str((Path(dirpath) / d).relative_to(root)))
     return out
 
@@ -463,6 +468,8 @@ def run_child(argv: list[str], work: Path, home: Path, timeout: float,
             import resource
 
             os.setsid()
+            # a background shell starts us with SIGINT ignored: give the run Python's handler
+            signal.signal(signal.SIGINT, signal.default_int_handler)
             cap = 3 << 30  # a run that reads /dev/zero must not take the machine's memory
             resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
             os.chdir(work)
@@ -584,10 +591,10 @@ def main() -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot  # noqa: F401
+    import matplotlib.pyplot
 
-    import pushmpc.cli  # noqa: F401
-    import pushmpc.experiments.io  # noqa: F401
+    import pushmpc.cli
+    import pushmpc.experiments.io
     import pushmpc.simulation  # noqa: F401
 
     cases = all_cases(args.random)

@@ -392,3 +392,56 @@ def test_bench_smallest_allowed_run_works(capsys) -> None:
     assert main(["bench", "--horizons", "2", "--steps", "10", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows[0]["horizon"] == 2 and rows[0]["steps"] == 11 - 5  # 5 warm-up steps dropped
+
+
+# ----------------------------------------------------------------------------- OutputFolder
+def _job(out: Path, files: dict[str, str], overwrite: bool = False) -> None:
+    with OutputFolder(out, overwrite=overwrite, command="test") as folder:
+        assert folder.tmp is not None and folder.tmp.parent == out.resolve().parent
+        assert ".pushmpc-tmp." in folder.tmp.name
+        for rel, text in files.items():
+            (folder.tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+            (folder.tmp / rel).write_text(text)
+        folder.commit()
+
+
+def test_overwrite_with_subfolders_keeps_user_files(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "rep"
+    _job(out, {"report.md": "r1", "logs/a.csv": "a1", "logs/b.csv": "b1", "figs/x.png": "x"})
+    assert set(json.loads((out / MANIFEST).read_text())["files"]) == {
+        "report.md", "logs/a.csv", "logs/b.csv", "figs/x.png"}
+    (out / "logs" / "mine.txt").write_text("mine")
+    _job(out, {"report.md": "r2", "logs/b.csv": "b2"}, overwrite=True)
+    assert (out / "report.md").read_text() == "r2" and (out / "logs/b.csv").read_text() == "b2"
+    assert not (out / "logs/a.csv").exists()  # ours, not written again: removed
+    assert not (out / "figs").exists()  # emptied folder of ours: removed
+    assert (out / "logs/mine.txt").read_text() == "mine"  # the user's: kept
+    assert set(json.loads((out / MANIFEST).read_text())["files"]) == {"report.md", "logs/b.csv"}
+    assert not list(tmp_path.glob(".*pushmpc-tmp*"))
+
+
+def test_overwrite_never_follows_a_symlinked_subfolder(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    out, elsewhere = tmp_path / "rep", tmp_path / "elsewhere"
+    _job(out, {"logs/a.csv": "a1"})
+    elsewhere.mkdir()
+    (elsewhere / "a.csv").write_text("precious")
+    for f in (out / "logs").iterdir():
+        f.unlink()
+    (out / "logs").rmdir()
+    (out / "logs").symlink_to(elsewhere)  # logs/a.csv now names someone else's file
+    with pytest.raises(OutputError, match="not written by pushmpc"):
+        _job(out, {"logs/a.csv": "a2"}, overwrite=True)
+    assert (elsewhere / "a.csv").read_text() == "precious"
+    assert not list(tmp_path.glob(".*pushmpc-tmp*"))
+
+
+def test_failed_job_removes_temp_and_created_parents(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "new" / "deeper" / "out"
+    with pytest.raises(_Boom), OutputFolder(out) as folder:
+        assert folder.tmp is not None and folder.tmp.is_dir()
+        (folder.tmp / "half.csv").write_text("x")
+        raise _Boom("mid-run")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

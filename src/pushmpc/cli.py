@@ -264,10 +264,10 @@ def main(argv: list[str] | None = None) -> int:
             _say(f"failed: {exc}")
             return 3
         except Terminated:
-            _say("terminated (SIGTERM); nothing was written")
+            _say("terminated by SIGTERM; no partial output folder was left")
             return 143
         except KeyboardInterrupt:
-            _say("interrupted; nothing was written")
+            _say("interrupted; no partial output folder was left")
             return 130
         except Exception as exc:
             if debug:

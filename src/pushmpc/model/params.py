@@ -34,12 +34,12 @@ class RobotParams:
     wheel_separation: float = param(0.33, "distance between the drive wheels [m]", lo=0.05,
                                     hi=3.0)
     mass: float = param(9.0, "robot mass [kg]", lo=0.5, hi=1000.0)
-    body_length: float = param(0.455, "body length, centred on the wheel axle [m]", lo=0.02,
-                               hi=5.0)
-    body_width: float = param(0.381, "body width including the wheels [m]", lo=0.02,
-                              hi=5.0)
-    body_height: float = param(0.237, "body height above the floor [m] (MuJoCo plant)",
-                               lo=0.02, hi=5.0)
+    body_length: float = param(0.455, "body length, centred on the wheel axle [m] (≥ 0.2 m: the "
+                               "MuJoCo model's caster must sit behind its centre of mass)",
+                               lo=0.2, hi=5.0)
+    body_width: float = param(0.381, "body width including the wheels [m]", lo=0.1, hi=5.0)
+    body_height: float = param(0.237, "body height above the floor [m] (MuJoCo plant; ≥ 0.1 m: "
+                               "the chassis starts 6 cm above the floor)", lo=0.1, hi=5.0)
     max_speed: float = param(1.2, "|v| limit [m/s]", lo=0.01, hi=10.0)
     max_turn_rate: float = param(math.radians(300.0), "|ω| limit [rad/s]", lo=0.01,
                                  hi=50.0)
@@ -59,7 +59,8 @@ class ObjectParams:
 
     size: tuple[float, float] = param((0.3, 0.3), "[length, width] of the box footprint [m]",
                                       lo=0.01, hi=5.0, n=2)
-    height: float = param(0.2, "box height [m] (MuJoCo plant)", lo=0.005, hi=5.0)
+    height: float = param(0.2, "box height [m] (MuJoCo plant; ≥ 0.02 m so that the bumper, "
+                           "10–100 mm above the floor, reaches it)", lo=0.02, hi=5.0)
     mass: float = param(2.0, "mass [kg]", lo=0.01, hi=1000.0)
     mu_ground: float = param(0.5, "package–floor friction coefficient", lo=0.01, hi=3.0)
     mu_pusher: float = param(0.3, "bumper–package friction coefficient (0: frictionless)",
