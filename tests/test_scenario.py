@@ -510,3 +510,9 @@ def test_fifo_and_devices_are_refused_without_blocking(tmp_path: Path) -> None:
         load_scenario(tmp_path)
     with pytest.raises(ScenarioError, match="cannot read"):
         load_scenario("a\0b.toml")
+
+
+def test_name_length_is_bounded() -> None:
+    assert scenario_from_dict(_with("name", "x" * 1000)).name == "x" * 1000
+    msg = _error(_with("name", "x" * 2_000_000))
+    assert msg.startswith("name:") and "at most 1000" in msg and len(msg) < 100

@@ -20,8 +20,9 @@ def param(default: Any = MISSING, doc: str = "", *, lo: float | None = None,
           factory: Any = MISSING, min_abs: float | None = None) -> Any:
     """A dataclass field with validation metadata.
 
-    ``lo``/``hi`` bound numbers (``lo_open``: the lower bound is excluded), ``choices`` lists the
-    allowed strings, ``n`` is the length of a tuple of numbers, ``factory`` a default factory.
+    ``lo``/``hi`` bound numbers (``lo_open``: the lower bound is excluded; for a string field
+    ``hi`` is its maximum length), ``choices`` lists the allowed strings, ``n`` is the length
+    of a tuple of numbers, ``factory`` a default factory.
     ``min_abs``: a value that is not zero must be at least this in magnitude (for fields where 0
     means "none" but a tiny non-zero value is meaningless, e.g. a friction of 5e-324).
     Independently of the bounds, :mod:`pushmpc.scenario` refuses subnormal floats

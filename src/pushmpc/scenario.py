@@ -77,7 +77,8 @@ class TaskSpec:
 class Scenario:
     """A complete run description (``pushmpc run SCENARIO.toml``)."""
 
-    name: str = _f("scenario", "name used in outputs")
+    name: str = _f("scenario", "name used in outputs; the default output folder is "
+                   "runs/<slug of name> (pushmpc.outfolder.slug)", hi=1000)
     plant: str = _f("quasistatic", "physics plant", choices=("quasistatic", "mujoco"))
     duration: float = _f(30.0, "simulated time of a path task; time limit of a goal task, which "
                          "ends when its last push is done (default for a goal task: "
@@ -208,6 +209,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         elif ftype is str:
             if not isinstance(value, str):
                 raise ScenarioError(f"{full}: expected a string, got {_short(value)}")
+            if meta.get("hi") is not None and len(value) > meta["hi"]:
+                raise ScenarioError(f"{full}: {len(value)} characters, at most {meta['hi']:g} "
+                                    "allowed")
             if meta.get("choices") and value not in meta["choices"]:
                 allowed = ", ".join(meta["choices"])
                 raise ScenarioError(f"{full}: {_short(value)} is not allowed; choose one of "
