@@ -338,8 +338,8 @@ def bench_cases() -> list[Case]:
 
 
 def signal_cases() -> list[Case]:
-    long = toml_doc({**LINE, "duration": 120.0,
-                     "task": {"segments": [{"kind": "line", "length": 20.0}]}})
+    long = toml_doc({**LINE, "duration": 600.0,  # 6,001 steps: still running at 3 s
+                     "task": {"segments": [{"kind": "line", "length": 100.0}]}})
     out = []
     for sig in (signal.SIGTERM, signal.SIGINT):
         for after in (0.8, 1.5, 3.0):
