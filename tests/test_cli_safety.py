@@ -352,8 +352,10 @@ def test_completed_run_says_so(sandbox: Path) -> None:
 
 # ----------------------------------------------------------------------------- strict JSON
 def test_max_iter_10_strict_json_no_warning(sandbox: Path) -> None:
-    """controller.max_iter = 10 gave NaN and a NumPy warning in summary.json (issue 9)."""
-    (sandbox / "m.toml").write_text(scenario_text() + "[controller]\nmax_iter = 10\n")
+    """controller.max_iter = 10 gave NaN and a NumPy warning in summary.json (issue 9): PIQP
+    needs about 11 iterations on this QP, so every solve fails."""
+    (sandbox / "m.toml").write_text(scenario_text()
+                                    + '[controller]\nmax_iter = 10\nsolver = "piqp"\n')
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         assert main(["run", "m.toml", "--out", "m"]) == 0
