@@ -317,7 +317,6 @@ def test_scenario_error_is_value_error() -> None:
 
 @pytest.mark.parametrize(("path", "value", "says"), [
     ("controller.eps", 1e-6, "renamed to controller.qp_tol"),
-    ("seed", 3, "removed"),
 ])
 def test_renamed_and_removed_keys_say_what_to_write(path: str, value, says: str) -> None:
     msg = _error(_with(path, value))

@@ -18,8 +18,11 @@ from pushmpc._schema import param as _f
 from pushmpc.control.settings import MPCSettings
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
 from pushmpc.plants.settings import MujocoSettings
+from pushmpc.uncertainty import Disturbance, FaultSettings, SensingSettings
 
 __all__ = [
+    "Disturbance",
+    "FaultSettings",
     "MPCSettings",
     "MujocoSettings",
     "ObjectParams",
@@ -27,6 +30,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "Segment",
+    "SensingSettings",
     "TaskSpec",
     "check_scenario",
     "load_scenario",
@@ -41,7 +45,6 @@ class ScenarioError(ValueError):
 #: Keys that were renamed or removed, with what to write instead.
 _RENAMED = {
     "controller.eps": "renamed to controller.qp_tol (the QP solver tolerance)",
-    "seed": "removed: nothing in a run is random, so it seeded nothing",
 }
 
 
@@ -80,6 +83,21 @@ class Scenario:
     task: TaskSpec = field(default_factory=TaskSpec)
     controller: MPCSettings = field(default_factory=MPCSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    seed: int = _f(0, "seeds the sensing noise, the dropout and the injected faults (NumPy "
+                   "Generator); the same seed gives the same run", lo=0, hi=2**63 - 1)
+    true_object: tuple[tuple[str, Any], ...] = _f(
+        (), "[true_object]: the ObjectParams fields in which the plant's package differs from "
+        "[object] (which the controller assumes), as (name, value) pairs")
+    sensing: SensingSettings = field(default_factory=SensingSettings)
+    disturbances: tuple[Disturbance, ...] = _f(
+        MISSING, "package shoves ([[disturbances]] tables)", factory=lambda: ())
+    faults: FaultSettings = field(default_factory=FaultSettings)
+
+    @property
+    def plant_object(self) -> ObjectParams:
+        """The package the plant simulates: ``object`` with the ``true_object`` fields
+        replaced."""
+        return replace(self.object, **dict(self.true_object)) if self.true_object else self.object
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
@@ -87,7 +105,8 @@ class Scenario:
 
 
 _SECTIONS = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
-             "controller": MPCSettings, "mujoco": MujocoSettings}
+             "controller": MPCSettings, "mujoco": MujocoSettings, "sensing": SensingSettings,
+             "faults": FaultSettings}
 
 
 def _range_text(meta: dict[str, Any]) -> str:
@@ -138,6 +157,17 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         meta = dict(f.metadata)
         if name in _SECTIONS and cls is Scenario:
             kwargs[name] = _build(_SECTIONS[name], value, full)
+            continue
+        if name == "true_object" and cls is Scenario:
+            given = _build(ObjectParams, value, full)  # validated like [object]
+            kwargs[name] = tuple((f.name, getattr(given, f.name)) for f in fields(ObjectParams)
+                                 if f.name in value)
+            continue
+        if name == "disturbances" and cls is Scenario:
+            if not isinstance(value, list):
+                raise ScenarioError(f"{full}: expected a list of [[disturbances]] tables")
+            kwargs[name] = tuple(_build(Disturbance, d, f"{full}[{i}]")
+                                 for i, d in enumerate(value))
             continue
         if name == "segments":
             if not isinstance(value, list) or not value:
@@ -194,6 +224,12 @@ def check_scenario(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}.angle_deg: must be non-zero")
     if sc.object.size[1] <= 0 or sc.object.size[0] <= 0:
         raise ScenarioError("object.size: both sides must be > 0")
+    if sc.plant_object.size[0] <= 0 or sc.plant_object.size[1] <= 0:
+        raise ScenarioError("true_object.size: both sides must be > 0")
+    for i, dist in enumerate(sc.disturbances):
+        if sc.task.goal is None and dist.time > sc.duration:
+            raise ScenarioError(f"disturbances[{i}].time: {dist.time} s is after the end of the "
+                                f"run (duration = {sc.duration} s)")
     if sc.plant == "mujoco":
         ratio = sc.controller.Ts / sc.mujoco.timestep
         if round(ratio) < 1 or abs(round(ratio) - ratio) > 1e-6 * ratio:

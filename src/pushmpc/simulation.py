@@ -40,6 +40,12 @@ from pushmpc.planning.task import ManipulationSettings, ManipulationTask
 from pushmpc.plants import create_plant
 from pushmpc.reference import PathReference
 from pushmpc.scenario import Scenario, ScenarioError
+from pushmpc.uncertainty import (
+    DisturbanceSchedule,
+    MeasurementChannel,
+    QPFaultInjector,
+    random_streams,
+)
 
 __all__ = [
     "LOG_COLUMNS",
@@ -47,6 +53,7 @@ __all__ = [
     "SimulationResult",
     "initial_poses",
     "make_controller",
+    "make_perturbations",
     "make_plant",
     "make_policy",
     "make_task",
@@ -61,15 +68,20 @@ LOG_COLUMNS = (
     "obj_theta", "ref_x", "ref_y", "ref_theta", "ref_v", "ref_omega", "ref_obj_x", "ref_obj_y",
     "ref_obj_theta", "rel_x", "rel_y", "rel_theta", "gap", "overlap", "e_x", "e_y", "e_theta",
     "e_v", "e_omega", "cmd_v", "cmd_omega", "a", "eps", "f1R", "f1L", "f2R", "f2L", "status",
-    "solver_status", "iterations", "push_slack", "solve_time", "step_time", "phase", "contact",
-    "clearance",
+    "solver_status", "iterations", "push_slack", "solve_time", "step_time", "meas_robot_x",
+    "meas_robot_y", "meas_robot_theta", "meas_obj_x", "meas_obj_y", "meas_obj_theta", "meas_age",
+    "phase", "contact", "clearance",
 )
 """Columns of a run's log, one row per control step (SI units): time; measured robot pose and
 velocity; object pose; robot reference ξ_d; object reference; object pose in Σ_r; bumper gap and
 overlap; error e[k]; the command sent during the step; u[k] = (a, ε); f_c[k]; the step's status
 (:class:`~pushmpc.interfaces.Status` value) and the solver's own; iterations; pushing slack;
-solve and step wall times [s]; the task phase (``push1`` for a path task); the contact test
-(a task's, or gap ≤ 5 mm with overlap for a path task); footprint–box clearance [m]."""
+solve and step wall times [s]; the robot and object poses the policy was given (``meas_*``:
+equal to the true ones without ``[sensing]``) and their age [control periods]; the task phase
+(``push1`` for a path task); the contact test (a task's, or gap ≤ 5 mm with overlap for a path
+task); footprint–box clearance [m]. Every other column that describes the robot or the package
+(poses, Σ_r pose, gap, contact, clearance) is the plant's **true** state; ``e_*`` is the error
+the controller formed from what it was given."""
 
 _STRING_COLUMNS = ("status", "solver_status", "phase")
 _NO_POSE = np.full(3, np.nan)
@@ -89,9 +101,9 @@ def initial_poses(sc: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64
     """Robot and object poses at t = 0.
 
     Path task: the robot at ξ_d(0) displaced by the initial error e(0) (in the reference frame),
-    the package touching the bumper, its centre ``task.object_offset`` to the left of the
-    bumper's centre. Goal task: the package at ``task.start``, the robot touching its first
-    pushed face.
+    the package (its true size, :attr:`Scenario.plant_object`) touching the bumper, its centre
+    ``task.object_offset`` to the left of the bumper's centre. Goal task: the package at
+    ``task.start``, the robot touching its first pushed face.
     """
     if sc.task.goal is not None:
         task = make_task(sc)
@@ -102,17 +114,19 @@ def initial_poses(sc: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64
     c, s = math.cos(xi_d[2]), math.sin(xi_d[2])
     robot = np.array([xi_d[0] + c * e[0] - s * e[1], xi_d[1] + s * e[0] + c * e[1],
                       xi_d[2] + e[2]])
-    return robot, pose_ahead(robot, ref.d, sc.task.object_offset)
+    d = sc.robot.bumper_offset + 0.5 * sc.plant_object.size[0]
+    return robot, pose_ahead(robot, d, sc.task.object_offset)
 
 
 def make_plant(sc: Scenario, **options: Any) -> Plant:
     """The scenario's plant, placed at :func:`initial_poses` (``options`` go to the plant, e.g.
-    ``render=True`` for MuJoCo)."""
+    ``render=True`` for MuJoCo). Its package is :attr:`Scenario.plant_object` (``[object]`` with
+    ``[true_object]``'s fields); the controller assumes ``[object]``."""
     robot_pose, object_pose = initial_poses(sc)
     if sc.plant == "mujoco":
         options.setdefault("settings", sc.mujoco)
-    return create_plant(sc.plant, sc.robot, sc.object, sc.controller.Ts, robot_pose=robot_pose,
-                        object_pose=object_pose, **options)
+    return create_plant(sc.plant, sc.robot, sc.plant_object, sc.controller.Ts,
+                        robot_pose=robot_pose, object_pose=object_pose, **options)
 
 
 def make_controller(sc: Scenario, *, pushing_constraint: bool | None = None) -> LTVMPC:
@@ -145,6 +159,55 @@ def make_policy(sc: Scenario) -> LTVMPC | ManipulationTask:
     return make_task(sc) if sc.task.goal is not None else make_controller(sc)
 
 
+@dataclass
+class Perturbations:
+    """What :func:`simulate` puts between plant and policy (:mod:`pushmpc.uncertainty`); each is
+    None when the scenario does not ask for it."""
+
+    channel: MeasurementChannel | None
+    shoves: DisturbanceSchedule | None
+    faults: QPFaultInjector | None
+
+    def attach(self, policy: Policy) -> None:
+        """Give the fault injector to the policy's current controller (a task builds a new
+        one per manoeuvre, so this is called before every step; a manoeuvre's first solve, made
+        by the task inside that step, is not faulted)."""
+        if self.faults is None:
+            return
+        ctrl = policy if isinstance(policy, LTVMPC) else getattr(policy, "controller", None)
+        if isinstance(ctrl, LTVMPC):
+            ctrl.fault_injector = self.faults
+
+    def detach(self, policy: Policy) -> None:
+        """Take the fault injector back (a policy passed to :func:`simulate` is left as it
+        was given)."""
+        ctrl = policy if isinstance(policy, LTVMPC) else getattr(policy, "controller", None)
+        if self.faults is not None and isinstance(ctrl, LTVMPC):
+            ctrl.fault_injector = None
+
+    def summary(self) -> dict[str, Any]:
+        """What was injected: dropped measurements, shoves applied, QP failures injected."""
+        out: dict[str, Any] = {}
+        if self.channel is not None:
+            out["dropped_measurements"] = self.channel.dropped
+        if self.shoves is not None:
+            out["disturbances_applied"] = [{"t": t, "object_shift": list(d.object_shift)}
+                                           for t, d in self.shoves.applied]
+        if self.faults is not None:
+            out["injected_qp_failures"] = self.faults.injected
+        return out
+
+
+def make_perturbations(sc: Scenario) -> Perturbations:
+    """The scenario's ``[sensing]``, ``[[disturbances]]`` and ``[faults]``, seeded by
+    ``sc.seed`` (independent streams: :func:`pushmpc.uncertainty.random_streams`)."""
+    rng_sensing, rng_faults = random_streams(sc.seed)
+    return Perturbations(
+        MeasurementChannel(sc.sensing, rng_sensing) if sc.sensing.active else None,
+        DisturbanceSchedule(sc.disturbances) if sc.disturbances else None,
+        QPFaultInjector(sc.faults.qp_failure_rate, rng_faults) if sc.faults.active else None)
+
+
 # ----------------------------------------------------------------------------- logging
 class RunLogger:
     """Collects one row of :data:`LOG_COLUMNS` per control step."""
@@ -154,8 +217,11 @@ class RunLogger:
         self.size = (float(obj.size[0]), float(obj.size[1]))
         self._rows: list[tuple[Any, ...]] = []
 
-    def record(self, m: Measurement, step: ControlStep) -> None:
-        """Append the row of one step."""
+    def record(self, m: Measurement, step: ControlStep, seen: Measurement | None = None,
+               age: int = 0) -> None:
+        """Append the row of one step: ``m`` the plant's true measurement, ``seen`` the one the
+        policy was given (default ``m``), ``age`` its age in control periods."""
+        seen = m if seen is None else seen
         rel = relative_pose(m.robot_pose, m.object_pose)
         gap, overlap = bumper_gap(m.robot_pose, m.object_pose, self.size,
                                   self.robot.bumper_offset, self.robot.bumper_width)
@@ -168,7 +234,8 @@ class RunLogger:
             m.t, *m.robot_pose, *m.robot_velocity, *m.object_pose, *step.reference, *od, *rel,
             gap, overlap, *step.error, *step.command, *step.inputs, *step.forces,
             step.status.value, step.solver_status, step.iterations, step.push_slack,
-            step.solve_time, step.step_time, step.phase or "push1", bool(contact), clearance))
+            step.solve_time, step.step_time, *seen.robot_pose, *seen.object_pose, age,
+            step.phase or "push1", bool(contact), clearance))
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -182,7 +249,7 @@ class RunLogger:
                 out[name] = np.asarray(values, dtype=str)
             elif name == "contact":
                 out[name] = np.asarray(values, dtype=bool)
-            elif name == "iterations":
+            elif name in ("iterations", "meas_age"):
                 out[name] = np.asarray(values, dtype=np.int64)
             else:
                 out[name] = np.asarray(values, dtype=float)
@@ -219,6 +286,9 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
              progress: ProgressCallback | bool = False) -> SimulationResult:
     """Run ``sc`` in closed loop: the loop of the module docstring, logged and summarised.
 
+    With ``[sensing]``, ``[[disturbances]]`` or ``[faults]`` (:func:`make_perturbations`) the
+    package is shoved at its times, the policy receives the corrupted measurements and its QP
+    solves fail at random; the log's poses and every metric are the plant's true ones.
     ``plant``/``policy`` default to :func:`make_plant`/:func:`make_policy` (a plant made here is
     closed here; one you pass is reset but left open). ``pushing_constraint`` overrides the
     scenario's (path tasks). ``progress``: ``True`` for a progress bar on stderr, or a callback
@@ -240,22 +310,31 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
     if goal_task:
         max_duration = getattr(getattr(policy, "settings", None), "max_duration", sc.duration)
         n = round(max_duration / Ts) + 2
-    logger = RunLogger(sc.robot, sc.object)
+    logger = RunLogger(sc.robot, sc.plant_object)
+    world = make_perturbations(sc)
+    channel, shoves = world.channel, world.shoves
     bar = loop_progress(progress, total=None if goal_task else n,
                         label=f"{sc.name} ({sc.plant})")
     t0 = time.perf_counter()
     try:
         meas = plant.reset()
+        if shoves is not None:
+            meas = shoves.apply(plant, meas)
         for k in range(n):
-            step = policy.step(meas)
-            logger.record(meas, step)
+            seen = channel(meas) if channel is not None else meas
+            world.attach(policy)
+            step = policy.step(seen)
+            logger.record(meas, step, seen, channel.age if channel is not None else 0)
             bar(meas, step)
             if step.done or (not goal_task and k == n - 1):
                 break
             meas = plant.step(step.command)
+            if shoves is not None:
+                meas = shoves.apply(plant, meas)
         else:  # pragma: no cover - the task raises TaskTimeoutError first
             raise RuntimeError(f"{sc.name}: the task did not finish in {n} steps")
     finally:
+        world.detach(policy)
         bar.close()
         if own:
             plant.close()
@@ -264,6 +343,9 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
     summary = summarize(log, Ts)
     if isinstance(policy, ManipulationTask):
         summary.update(task_summary(policy, log, Ts))
+    injected = world.summary()
+    if injected:
+        summary["perturbations"] = injected
     return SimulationResult(sc, log, summary, meas, policy, wall)
 
 

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -47,7 +48,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.control.qp import SparseBlocks
 from pushmpc.control.settings import MPCSettings
-from pushmpc.control.solvers import QPData, make_backend
+from pushmpc.control.solvers import QPData, QPSolution, make_backend
 from pushmpc.geometry import relative_pose
 from pushmpc.interfaces import ControlStep, Measurement, Plan, Status
 from pushmpc.model.contact import rectangle_grasp_matrix
@@ -145,6 +146,10 @@ class LTVMPC:
     (depth along the push, width) and ``mu_pusher`` define the pushing constraint; ``v_nom``
     scales the contact forces (f_c = 1 is the sliding force at ``v_nom``).
     :meth:`for_object` builds one from :class:`~pushmpc.model.params.ObjectParams`.
+
+    ``fault_injector`` (None by default: never) is called once per step after the solve; when it
+    returns True the solve is reported failed (``solver_status = "injected_failure"``) and the
+    fallbacks run, as for a real failure (fault-injection tests, ``[faults]`` of a scenario).
     """
 
     def __init__(
@@ -156,6 +161,8 @@ class LTVMPC:
         object_size: tuple[float, float],
         mu_pusher: float,
         v_nom: float,
+        *,
+        fault_injector: Callable[[], bool] | None = None,
     ) -> None:
         if not v_nom > 0.0:
             raise ValueError(f"v_nom must be > 0, got {v_nom!r}")
@@ -165,6 +172,9 @@ class LTVMPC:
         self.limit_surface = limit_surface
         self.object_size = (float(object_size[0]), float(object_size[1]))
         self.mu_pusher = float(mu_pusher)
+        self.mu_plan = self.mu_pusher * float(settings.friction_margin)
+        """The friction coefficient of the pushing constraint: μ_pusher × friction_margin."""
+        self.fault_injector = fault_injector
         self.bumper_width = float(robot.bumper_width)
         self.horizon = int(settings.horizon)
         self.pushing_constraint = bool(settings.pushing_constraint)
@@ -356,10 +366,11 @@ class LTVMPC:
               object_pose: ArrayLike | None = None) -> NDArray[np.float64]:
         """``e[k]`` from the measured pose and the commanded velocity (paper eq. (errordef)).
 
-        With ``object_feedback`` (our extension, off by default as in the paper) the robot's pose
-        is replaced by the *virtual* pose that would hold the measured object centred on the
-        bumper at its nominal distance ``d``: the controller then steers the object, not the
-        robot, onto the reference, so slip along the bumper is corrected instead of kept.
+        With ``object_feedback`` (our extension, on by default; the paper tracks the robot) the
+        robot's pose is replaced by the *virtual* pose that would hold the measured object
+        centred on the bumper at its nominal distance ``d``: the controller then steers the
+        object, not the robot, onto the reference, so slip along the bumper is corrected
+        instead of kept.
         """
         return self._error(self._reference(t, 1)[0][0], robot_pose, object_pose)
 
@@ -413,7 +424,7 @@ class LTVMPC:
             L, Wd = self.object_size
             lim = 0.5 * (Wd + self.bumper_width) - 0.01
             py_g = min(max(py, -lim), lim)
-            Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
+            Gr = rectangle_grasp_matrix(0.0, self.mu_plan, L, Wd, py_g, self.bumper_width)
             W = self._Hv @ Gr
             # rows: forward (v − ω p_y = W₀f), turn (ω = W₂f), and their consequence
             # W₁f = p_x W₂f, which involves f alone (f = 0 satisfies it: no slack needed).
@@ -431,6 +442,8 @@ class LTVMPC:
         t_solve = time.perf_counter()
         self.backend.update(q, Ax, beq, self._rate_lo, self._rate_hi)
         sol = self.backend.solve(x_shift)
+        if self.fault_injector is not None and self.fault_injector():
+            sol = QPSolution(False, "injected_failure", None, sol.iterations)
         solve_time = time.perf_counter() - t_solve
 
         a_max, eps_max = float(self._u_max[0]), float(self._u_max[1])

@@ -6,11 +6,16 @@ The robot's limits (speed, acceleration, jerk) are not here: they are the robot'
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 from pushmpc._schema import param
 
-__all__ = ["QP_SOLVERS", "MPCSettings"]
+__all__ = ["PAPER_METHOD", "QP_SOLVERS", "MPCSettings"]
+
+#: The settings that select the paper's exact method; the defaults are our robust variant
+#: (README, "Uncertainty, sensing and faults"). In a scenario: the same keys in [controller].
+PAPER_METHOD: dict[str, Any] = {"object_feedback": False, "friction_margin": 1.0}
 
 #: Selectable QP backends (:mod:`pushmpc.control.solvers`).
 QP_SOLVERS = ("piqp", "clarabel", "osqp")
@@ -19,7 +24,8 @@ QP_SOLVERS = ("piqp", "clarabel", "osqp")
 @dataclass(frozen=True)
 class MPCSettings:
     """Numerical settings of :class:`~pushmpc.control.LTVMPC`; the weights default to the
-    paper's gains."""
+    paper's gains. The defaults are our robust variant (object feedback on, chosen by the Monte
+    Carlo of ``benchmarks/bench_robustness.py``); :meth:`paper` gives the paper's method."""
 
     horizon: int = param(20, "prediction horizon p [steps]", lo=2, hi=500)
     Ts: float = param(0.1, "control period [s]", lo=0.001, hi=2.0)
@@ -37,5 +43,14 @@ class MPCSettings:
                                 hi=1e12)
     qp_tol: float = param(1e-6, "QP solver absolute/relative tolerance", lo=1e-10, hi=1e-1)
     max_iter: int = param(4000, "QP solver iteration limit", lo=10, hi=10**6)
-    object_feedback: bool = param(False, "steer the measured object (not the robot) onto the "
-                                  "reference (our extension; the paper tracks the robot)")
+    object_feedback: bool = param(True, "steer the measured object (not the robot) onto the "
+                                  "reference (our extension, the robust default; false: the "
+                                  "paper, which tracks the robot)")
+    friction_margin: float = param(1.0, "plan the pushing constraint with μ_pusher × this "
+                                   "(< 1: robust to a slipperier bumper than assumed; the "
+                                   "paper: 1)", lo=0.05, hi=1.0)
+
+    @classmethod
+    def paper(cls, **changes: Any) -> MPCSettings:
+        """The paper's exact method (:data:`PAPER_METHOD`), other fields default or ``changes``."""
+        return replace(cls(), **{**PAPER_METHOD, **changes})

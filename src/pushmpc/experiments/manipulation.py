@@ -13,6 +13,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
+from pushmpc.control.settings import MPCSettings
 from pushmpc.experiments.io import write_log_csv
 from pushmpc.planning.task import ManipulationSettings
 from pushmpc.progress import Progress
@@ -28,9 +29,11 @@ PAPER_GOAL = (1.65, 0.15, math.pi)
 
 def manipulation_scenario(**changes: Any) -> Scenario:
     """The scenario of the paper's manipulation task (defaults: 0.3 × 0.3 m, 2 kg package,
-    μ_pusher = 0.3, 0.15 m/s pushes); ``changes`` replace top-level fields."""
+    μ_pusher = 0.3, 0.15 m/s pushes, the paper's method :meth:`MPCSettings.paper`);
+    ``changes`` replace top-level fields."""
     task = TaskSpec(start=PAPER_START, goal=PAPER_GOAL)
-    return Scenario(name="manipulation", duration=300.0, task=task).with_(**changes)
+    return Scenario(name="manipulation", duration=300.0, task=task,
+                    controller=MPCSettings.paper()).with_(**changes)
 
 
 def reproduce_manipulation(out: Path, plant: str, quick: bool = False,

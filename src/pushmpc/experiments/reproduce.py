@@ -18,6 +18,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
+from pushmpc.control.settings import PAPER_METHOD
 from pushmpc.experiments.io import write_log_csv
 from pushmpc.experiments.manipulation import reproduce_manipulation
 from pushmpc.progress import Progress
@@ -42,7 +43,8 @@ def line_scenario(phi: float, plant: str, quick: bool = False,
                    "mu_pusher": 0.3},
         "task": {"speed": 0.15, "ramp_time": 3.0, "initial_error": [0.0, phi, 0.0, 0.0, 0.0],
                  "segments": [{"kind": "line", "length": length}]},
-        "controller": {"object_feedback": object_feedback},
+        # the paper's method, explicitly (the defaults are our robust variant)
+        "controller": {**PAPER_METHOD, "object_feedback": object_feedback},
     })
 
 

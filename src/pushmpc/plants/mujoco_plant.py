@@ -535,6 +535,14 @@ class MujocoPlant:
                 total += float(f6[0])
         return total
 
+    def displace_object(self, delta: ArrayLike) -> Measurement:
+        """Shove the package by ``(dx, dy, dθ)`` (world frame), at rest; contacts then resolve."""
+        d, g = self._data, self._geo
+        d.qpos[g.package_qpos:g.package_qpos + 3] += _pose(delta, "delta")
+        d.qvel[g.package_qvel:g.package_qvel + 3] = 0.0
+        mujoco.mj_forward(self._model, d)
+        return self.measure()
+
     def measure(self) -> Measurement:
         """The current measurement (the same as the last :meth:`step` returned)."""
         if not self._is_reset:

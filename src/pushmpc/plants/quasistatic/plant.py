@@ -212,6 +212,20 @@ class QuasiStaticPlant:
         self._ready = True
         return self._measure()
 
+    def displace_object(self, delta: ArrayLike) -> Measurement:
+        """Shove the box by ``(dx, dy, dθ)`` (world frame) [m, m, rad]; a box shoved into the
+        bumper is moved back out along the minimum translation. Returns the measurement."""
+        if not self._ready:
+            raise RuntimeError("call reset() before displace_object()")
+        dx, dy, dth = _pose(delta, "delta")
+        self._ox, self._oy, self._oth = self._ox + dx, self._oy + dy, self._oth + dth
+        self._set_rel_from_world()
+        self._man = self._manifold()
+        if self._man[M_SEP] < 0.0:
+            self._project()
+        self._world_from_rel()
+        return self._measure()
+
     def close(self) -> None:
         """Nothing to release (safe to call twice; the plant can be reset again afterwards)."""
 
