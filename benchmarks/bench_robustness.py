@@ -19,7 +19,8 @@ would be) drawn from one seeded generator, case ``i`` from ``SeedSequence([seed,
 * ``[faults]``: 10 % of the QP solves reported failed; the scenario's ``seed`` = the case index.
 
 Each case runs once per method on the same draws (``paper``: the paper's method, object feedback
-off and friction margin 1; ``default``: the controller's defaults). Success: the package ends
+off and friction margin 1; ``default``: the controller's defaults; ``margin`` and
+``default-margin``: those two planning with μ_pusher × 0.6). Success: the package ends
 ≤ 2 cm from its reference and contact was lost for ≤ 1 s in total. A crash (any exception) is
 counted and reported. Writes ``robustness.json`` (every case and outcome), ``robustness.md``
 (the table) and ``robustness.png`` (success rate against each factor) into ``--out``.
@@ -43,6 +44,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
+from pushmpc.control.settings import PAPER_METHOD
 from pushmpc.experiments.bench import machine_info
 from pushmpc.reference import PathReference
 from pushmpc.scenario import Segment, scenario_from_dict
@@ -52,11 +54,10 @@ SPEED, RAMP, SETTLE = 0.15, 3.0, 10.0
 NOMINAL = {"size": [0.3, 0.3], "height": 0.2, "mass": 2.0, "mu_ground": 0.5, "mu_pusher": 0.3}
 #: Controller settings per method (``default``: none given, the defaults).
 METHODS: dict[str, dict[str, Any]] = {
-    "paper": {"object_feedback": False, "friction_margin": 1.0},
+    "paper": dict(PAPER_METHOD),
     "default": {},
-    "feedback": {"object_feedback": True, "friction_margin": 1.0},
     "margin": {"object_feedback": False, "friction_margin": 0.6},
-    "feedback-margin": {"object_feedback": True, "friction_margin": 0.6},
+    "default-margin": {"friction_margin": 0.6},
 }
 SUCCESS_ERROR_M, SUCCESS_LOST_S = 0.02, 1.0
 FACTORS = (  # (key in the case, label, bins)
@@ -185,10 +186,13 @@ def _figure(cases: dict[int, dict[str, Any]], results: list[dict[str, Any]],
 
     fig, axes = plt.subplots(3, 3, figsize=(13, 10), sharey=True)
     styles = {"quasistatic": "-", "mujoco": "--"}
+    colours = {"paper": "tab:blue", "default": "tab:red", "margin": "tab:gray",
+               "default-margin": "tab:orange"}
+    order = sorted(methods, key=lambda m: m == "default")  # the default drawn on top
     for ax, (key, label, edges) in zip(axes.ravel(), FACTORS, strict=True):
         centres = 0.5 * (np.asarray(edges[:-1]) + np.asarray(edges[1:]))
         for plant in ("quasistatic", "mujoco"):
-            for m in methods:
+            for m in order:
                 rows = [r for r in results if r["plant"] == plant and r["method"] == m]
                 if not rows:
                     continue
@@ -197,16 +201,20 @@ def _figure(cases: dict[int, dict[str, Any]], results: list[dict[str, Any]],
                 b = np.clip(np.digitize(x, edges[1:-1]), 0, len(centres) - 1)
                 rate = [ok[b == j].mean() * 100 if (b == j).any() else np.nan
                         for j in range(len(centres))]
-                ax.plot(centres, rate, styles[plant], marker="o",
+                main = m in ("paper", "default")
+                ax.plot(centres, rate, styles[plant], marker="o" if main else ".",
+                        color=colours.get(m), lw=2.0 if main else 1.0, alpha=1.0 if main else 0.6,
                         label=f"{m} ({plant}, n={len(rows)})")
         ax.set_xlabel(label)
         ax.set_ylim(-2, 102)
         ax.grid(alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("success rate [%]")
-    axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.suptitle("Success (final error ≤ 2 cm, contact lost ≤ 1 s) against each factor")
-    fig.tight_layout()
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+    fig.suptitle("Success (final error ≤ 2 cm, contact lost ≤ 1 s) against each factor: "
+                 "share of the runs in each bin (solid: quasi-static, dashed: MuJoCo)")
+    fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -219,7 +227,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--methods", default="paper,default")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw table and figure from --out/robustness.json, run nothing")
     args = ap.parse_args(argv)
+    if args.replot:
+        data = json.loads((args.out / "robustness.json").read_text(encoding="utf-8"))
+        cases_r = {c["index"]: c for c in data["cases"]}
+        meths = list(data["methods"])
+        print(_table(cases_r, data["results"], meths))
+        _figure(cases_r, data["results"], meths, args.out / "robustness.png")
+        return 0
     methods = args.methods.split(",")
     for m in methods:
         if m not in METHODS:

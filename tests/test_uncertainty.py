@@ -360,3 +360,24 @@ def test_the_papers_method_is_two_settings_away() -> None:
     assert d != paper
     from dataclasses import replace
     assert replace(d, **PAPER) == paper
+
+
+def test_a_goal_tasks_controllers_get_the_injected_faults_too() -> None:
+    """The task builds a controller per manoeuvre; the driver hands each the injector."""
+    sc = scenario_from_dict({"name": "g", "duration": 300.0, "seed": 2,
+                             "task": {"goal": [1.65, 0.15, 3.14159]},
+                             "faults": {"qp_failure_rate": 0.3}})
+    seen: list[str] = []
+
+    class Enough(Exception):
+        pass
+
+    def count(_m: Measurement, step: Any) -> None:
+        seen.append(step.solver_status)
+        if len(seen) == 200:
+            raise Enough
+
+    with pytest.raises(Enough):
+        simulate(sc, progress=count)
+    rate = seen.count("injected_failure") / len(seen)
+    assert abs(rate - 0.3) < 0.1                               # 200 draws: ±3 σ
