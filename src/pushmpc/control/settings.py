@@ -47,8 +47,9 @@ class MPCSettings:
                                   "reference (our extension, the robust default; false: the "
                                   "paper, which tracks the robot)")
     friction_margin: float = param(1.0, "plan the pushing constraint with μ_pusher × this "
-                                   "(< 1: robust to a slipperier bumper than assumed; the "
-                                   "paper: 1)", lo=0.05, hi=1.0)
+                                   "(< 1 expects a slipperier bumper but narrows the curves "
+                                   "the controller will follow; the paper and the default: 1)",
+                                   lo=0.05, hi=1.0)
 
     @classmethod
     def paper(cls, **changes: Any) -> MPCSettings:
