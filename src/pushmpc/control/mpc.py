@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -145,6 +146,10 @@ class LTVMPC:
     (depth along the push, width) and ``mu_pusher`` define the pushing constraint; ``v_nom``
     scales the contact forces (f_c = 1 is the sliding force at ``v_nom``).
     :meth:`for_object` builds one from :class:`~pushmpc.model.params.ObjectParams`.
+
+    ``fault_injector`` (None by default: never) is called once per step after the solve; when it
+    returns True the solve is reported failed (``solver_status = "injected_failure"``) and the
+    fallbacks run, as for a real failure (fault-injection tests, ``[faults]`` of a scenario).
     """
 
     def __init__(
@@ -156,6 +161,8 @@ class LTVMPC:
         object_size: tuple[float, float],
         mu_pusher: float,
         v_nom: float,
+        *,
+        fault_injector: Callable[[], bool] | None = None,
     ) -> None:
         if not v_nom > 0.0:
             raise ValueError(f"v_nom must be > 0, got {v_nom!r}")
@@ -165,6 +172,9 @@ class LTVMPC:
         self.limit_surface = limit_surface
         self.object_size = (float(object_size[0]), float(object_size[1]))
         self.mu_pusher = float(mu_pusher)
+        self.mu_plan = self.mu_pusher * float(settings.friction_margin)
+        """The friction coefficient of the pushing constraint: μ_pusher × friction_margin."""
+        self.fault_injector = fault_injector
         self.bumper_width = float(robot.bumper_width)
         self.horizon = int(settings.horizon)
         self.pushing_constraint = bool(settings.pushing_constraint)
@@ -375,10 +385,11 @@ class LTVMPC:
               object_pose: ArrayLike | None = None) -> NDArray[np.float64]:
         """``e[k]`` from the measured pose and the commanded velocity (paper eq. (errordef)).
 
-        With ``object_feedback`` (our extension, off by default as in the paper) the robot's pose
-        is replaced by the *virtual* pose that would hold the measured object centred on the
-        bumper at its nominal distance ``d``: the controller then steers the object, not the
-        robot, onto the reference, so slip along the bumper is corrected instead of kept.
+        With ``object_feedback`` (our extension, on by default; the paper tracks the robot) the
+        robot's pose is replaced by the *virtual* pose that would hold the measured object
+        centred on the bumper at its nominal distance ``d``: the controller then steers the
+        object, not the robot, onto the reference, so slip along the bumper is corrected
+        instead of kept.
         """
         return self._error(self._reference(t, 1)[0][0], robot_pose, object_pose)
 
@@ -407,7 +418,7 @@ class LTVMPC:
         L, Wd = self.object_size
         lim = 0.5 * (Wd + self.bumper_width) - 0.01
         py_g = min(max(py, -lim), lim)
-        Gr = rectangle_grasp_matrix(0.0, self.mu_pusher, L, Wd, py_g, self.bumper_width)
+        Gr = rectangle_grasp_matrix(0.0, self.mu_plan, L, Wd, py_g, self.bumper_width)
         W = self._Hv @ Gr
         return np.array([W[0], W[1] - px * W[2], W[2]]), py
 
@@ -496,6 +507,8 @@ class LTVMPC:
                 xi_d: NDArray[np.float64], e0: NDArray[np.float64],
                 x_shift: NDArray[np.float64] | None, solve_time: float) -> ControlStep:
         """Apply the solution (or a fallback), advance the command, wrap the result."""
+        if self.fault_injector is not None and self.fault_injector():
+            sol = QPSolution(False, "injected_failure", None, sol.iterations)
         p, Ts = self.horizon, self.settings.Ts
         a_max, eps_max = float(self._u_max[0]), float(self._u_max[1])
         plan: Plan | None
