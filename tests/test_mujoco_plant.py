@@ -2,7 +2,8 @@
 
 Every test checks numbers against an independent reference: the closed-form limit surface of
 :class:`pushmpc.model.limit_surface.LimitSurface`, the corner-support torque ``μ m g √(L²+W²)/2``,
-rigid-attachment kinematics and the commanded velocities.
+rigid-attachment kinematics and the commanded velocities. The floor friction's agreement with the
+exact Coulomb law of each pressure distribution is checked in ``tests/test_support_model.py``.
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ import pytest
 
 from pushmpc.geometry import relative_pose
 from pushmpc.interfaces import Plant
-from pushmpc.model.limit_surface import GRAVITY, LimitSurface
+from pushmpc.model.limit_surface import GRAVITY, LimitSurface, rectangle_polar_moment
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.plants import create_plant
-from pushmpc.plants.mujoco_plant import MujocoPlant, assets_dir, build_model, support_points
+from pushmpc.plants.mujoco_plant import MujocoPlant, assets_dir, build_model, support_cells
 from pushmpc.plants.settings import MujocoSettings
 
 TS = 0.1  # control period [s]
@@ -85,16 +86,45 @@ def test_create_plant_and_protocol() -> None:
     p.close()
 
 
+def _couple(points: np.ndarray, weights: np.ndarray, radii: np.ndarray) -> float:
+    """``Σ w √(|c_i|² + ρ_i²)`` about the origin (the couple centre of a symmetric box)."""
+    return float(weights @ np.sqrt((points**2).sum(axis=1) + radii**2))
+
+
 @pytest.mark.parametrize("size", [(0.3, 0.3), (0.45, 0.25)])
-def test_support_points_reproduce_uniform_pressure_radius(size: tuple[float, float]) -> None:
-    """All four points at the footprint's mean distance from the centre, m_max / (μ m g)."""
-    obj = ObjectParams(size=size)
-    ls = LimitSurface.rectangle(*size, obj.mass, obj.mu_ground)
-    r = np.hypot(*support_points(obj).T)
-    np.testing.assert_allclose(r, ls.m_max / ls.f_max, rtol=1e-12)
-    if size[0] == size[1]:  # DESIGN.md §3: half-width 0.3826 a / √2 for a square of side a
-        np.testing.assert_allclose(np.abs(support_points(obj)), 0.38260 * 0.3 / math.sqrt(2),
-                                   rtol=1e-4)
+def test_support_cells_uniform_pressure(size: tuple[float, float]) -> None:
+    """12 cells of equal weight, centred on average, with the exact pure-couple torque."""
+    cells = support_cells(ObjectParams(size=size))
+    assert len(cells.weights) == 12
+    assert cells.weights.sum() == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(cells.weights, 1 / 12, rtol=0.05)  # equal within a sample row
+    np.testing.assert_allclose(cells.weights @ cells.points, 0.0, atol=1e-12)
+    # the box's own torque limit, closed form: (1/A) ∬|r| dA (240 × 240 samples: 1e-5)
+    rho = rectangle_polar_moment(*size) / (size[0] * size[1])
+    assert _couple(cells.points, cells.weights, cells.spin_radii) == pytest.approx(rho, rel=2e-5)
+    # torsion radii: alpha (0.70-0.76 here) times each cell's RMS radius h/√6 for a square cell
+    assert 0.6 < cells.alpha < 0.85
+    assert (cells.spin_radii > 0).all()
+    # the points are spread over the whole footprint (not lumped at a radius)
+    assert np.abs(cells.points[:, 0]).max() > 0.3 * size[0]
+    assert np.abs(cells.points[:, 1]).max() > 0.25 * size[1]
+
+
+def test_support_cells_off_centre_and_grid() -> None:
+    """The cells' centre of pressure is the claimed one; corner loads are bilinear."""
+    cells = support_cells(ObjectParams(com_offset=(0.03, -0.02)))
+    np.testing.assert_allclose(cells.weights @ cells.points, (0.03, -0.02), atol=1e-9)
+    # heavier contents on +x: the cells are narrower there, so more of them lie at x > 0
+    assert (cells.points[:, 0] > 0).sum() > (cells.points[:, 0] < 0).sum()
+    # a grid whose -x half is empty: every support point lies on the +x half
+    half = support_cells(ObjectParams(pressure_grid=((0.0, 0.0), (1.0, 1.0))))
+    assert (half.points[:, 0] > 0).all()
+    np.testing.assert_allclose(half.weights @ half.points, (0.075, 0.0), atol=1e-9)
+    corners = support_cells(ObjectParams(pressure="corners", com_offset=(0.05, 0.0)))
+    np.testing.assert_allclose(np.abs(corners.points), 0.15)
+    # ¼ (1 ± 2 dx/L): 1/3 on the +x corners, 1/6 on the -x ones
+    np.testing.assert_allclose(np.sort(corners.weights), (1 / 6, 1 / 6, 1 / 3, 1 / 3))
+    assert (corners.spin_radii == 0).all()
 
 
 @pytest.mark.parametrize(("size", "mass", "mu"), [((0.3, 0.3), 2.0, 0.5), ((0.45, 0.25), 5.0, 0.3)])
@@ -316,41 +346,76 @@ def test_context_manager_closes(monkeypatch: pytest.MonkeyPatch) -> None:
     assert len(closed) == 2
 
 
-def test_generated_friction_tendons() -> None:
-    """4 support points × 16 tendons from far world anchors; per point the 16 frictionlosses sum
-    to μ_g (m g / 4) π/2 (so that the friction averaged over directions is μ_g m g / 4)."""
-    obj = ObjectParams(size=(0.4, 0.3), mass=3.0, mu_ground=0.4)
+def _support_contacts(m: mujoco.MjModel) -> dict[int, tuple[float, np.ndarray, int]]:
+    """Per floor_support pair: (normal force [N], friction, condim) at rest, robot far away."""
+    d = mujoco.MjData(m)
+    d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_free")]] = -50
+    mujoco.mj_forward(m, d)
+    out = {}
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in c.geom}
+        feet = [n for n in names if n.startswith("support")]
+        if feet:
+            mujoco.mj_contactForce(m, d, i, f6)
+            out[int(feet[0][len("support"):])] = (float(f6[0]), c.friction.copy(), int(c.dim))
+    return out
+
+
+@pytest.mark.parametrize("pressure", ["uniform", "corners"])
+def test_generated_support_contacts(pressure: str) -> None:
+    """One sphere and floor pair per support cell; at rest each carries its share of the
+    friction, μ_1 f_n = w_i μ_g m g, with the torsion ratio μ_3/μ_1 = ρ_i (condim 4), or a
+    point load (condim 3)."""
+    obj = ObjectParams(size=(0.4, 0.3), mass=3.0, mu_ground=0.4, pressure=pressure)
+    cells = support_cells(obj)
     m = build_model(RobotParams(), obj)
-    assert m.ntendon == 64
-    site = mujoco.mjtObj.mjOBJ_SITE
-    world_sites = []
-    for i in range(4):
-        support = mujoco.mj_name2id(m, site, f"support{i}")
-        assert m.site_bodyid[support] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY,
-                                                            "package")
-        losses = []
-        for k in range(16):
-            t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"friction{i}_{k}")
-            assert t == 16 * i + k  # numbered point-major
-            assert m.tendon_num[t] == 2
-            adr = m.tendon_adr[t]
-            assert list(m.wrap_type[adr:adr + 2]) == [mujoco.mjtWrap.mjWRAP_SITE] * 2
-            anchor, end = m.wrap_objid[adr:adr + 2]
-            assert end == support
-            assert m.site_bodyid[anchor] == 0  # a world site
-            world_sites.append(anchor)
-            x, y, z = m.site_pos[anchor]
-            assert math.hypot(x, y) == pytest.approx(1000.0) and z == 0.0
-            # direction (k + i/4) · 180°/16
-            assert math.degrees(math.atan2(y, x)) == pytest.approx((k + i / 4) * 11.25)
-            losses.append(m.tendon_frictionloss[t])
-        # 0.4 · 3 kg · 9.81 m/s² / 4 = 2.943 N per point; × π/2 = 4.62285 N, 0.288928 N each.
-        assert sum(losses) == pytest.approx(4.62285, rel=1e-5)
-        np.testing.assert_allclose(losses, 0.288928, rtol=1e-5)
-    assert len(set(world_sites)) == 64
-    # Defaults (0.5 · 2 kg · 9.81 / 4 · π/32 = 0.240774 N per tendon, scene.xml's comment).
-    np.testing.assert_allclose(build_model(RobotParams(), ObjectParams()).tendon_frictionloss,
-                               0.240774, rtol=1e-5)
+    assert m.ntendon == 0
+    n = len(cells.weights)
+    assert n == (4 if pressure == "corners" else 12)
+    package = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "package")
+    for i in range(n):
+        g = _geom(m, f"support{i}")
+        assert m.geom_bodyid[g] == package
+        assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+        np.testing.assert_allclose(m.geom_pos[g][:2], cells.points[i], atol=1e-12)
+        # the sphere dips 1 mm into the floor below the 0.2 m box
+        assert m.geom_pos[g][2] - m.geom_size[g][0] == pytest.approx(-0.1 - 1e-3)
+    contacts = _support_contacts(m)
+    assert sorted(contacts) == list(range(n))
+    weight_friction = 0.4 * 3.0 * GRAVITY  # 11.772 N
+    total = 0.0
+    for i, (fn, mu, dim) in contacts.items():
+        assert fn > 0
+        assert mu[0] * fn == pytest.approx(cells.weights[i] * weight_friction, rel=1e-9)
+        total += mu[0] * fn
+        if pressure == "corners":
+            assert dim == 3
+        else:
+            assert dim == 4
+            assert mu[2] / mu[0] == pytest.approx(cells.spin_radii[i], rel=1e-9)
+            assert mu[2] == pytest.approx(1.05e-5, rel=1e-9)  # above MuJoCo's 1e-5 floor
+    assert total == pytest.approx(weight_friction, rel=1e-12)
+
+
+def test_support_normal_force_is_constant_while_sliding() -> None:
+    """The normal direction is no degree of freedom: sliding at 0.2 m/s while turning changes
+    the support normal forces by less than 0.3 % (the elliptic cone's coupling, kept small)."""
+    plant = _lone_package(ObjectParams())
+    m, d, g = plant.model, plant.data, plant.geometry
+    rest = {k: v[0] for k, v in _support_contacts(m).items()}
+    d.qvel[g.package_qvel:g.package_qvel + 3] = (0.2, 0.05, 0.3)
+    worst = 0.0
+    f6 = np.zeros(6)
+    for _ in range(20):
+        mujoco.mj_step(m, d)
+        for i in range(d.ncon):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(d.contact[i].geom[1]))
+            if name.startswith("support"):
+                mujoco.mj_contactForce(m, d, i, f6)
+                worst = max(worst, abs(f6[0] / rest[int(name[7:])] - 1.0))
+    assert 0.0 < worst < 3e-3, worst
 
 
 def _geom(m: mujoco.MjModel, name: str) -> int:
@@ -384,7 +449,8 @@ def test_xml_placeholders_are_the_defaults() -> None:
     """The stand-alone pioneer3dx.xml/scene.xml values are those the defaults compile to."""
     raw = mujoco.MjModel.from_xml_path(str(assets_dir() / "scene.xml"))
     built = build_model(RobotParams(), ObjectParams())
-    assert raw.ntendon == 0  # the friction tendons are generated, not in the XML
+    assert raw.ntendon == built.ntendon == 0
+    assert raw.npair == 2 and built.npair == 2 + 12  # the support pairs are generated
     for name in ("chassis", "top_plate", "bumper", "caster", "left_wheel", "right_wheel",
                  "left_wheel_visual", "package_box"):
         g_raw, g_built = _geom(raw, name), _geom(built, name)

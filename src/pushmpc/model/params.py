@@ -13,7 +13,9 @@ from dataclasses import MISSING, dataclass
 
 from pushmpc._schema import param
 
-__all__ = ["ObjectParams", "RobotParams", "Segment"]
+__all__ = ["ObjectParams", "RobotParams", "Segment", "check_pressure"]
+
+_GRID_MAX = 100  # cells per side of a pressure grid
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,91 @@ class ObjectParams:
     mu_pusher: float = param(0.3, "bumper–package friction coefficient", lo=0.0, hi=3.0)
     pressure: str = param("uniform", "support pressure distribution",
                           choices=("uniform", "corners"))
+    com_offset: tuple[float, float] = param(
+        (0.0, 0.0), "centre of pressure (the contents' centre of mass) in the box frame "
+        "[x along the length, y along the width] [m]: 'uniform' becomes linear pressure, "
+        "'corners' bilinear corner loads", lo=-2.5, hi=2.5, n=2)
+    pressure_grid: tuple[tuple[float, ...], ...] | None = param(
+        None, "support pressure over the footprint instead of a uniform one: rows along the "
+        "length (x, from −length/2), columns along the width (y, from −width/2), each cell "
+        "constant, values ≥ 0 (scale free: normalized to the weight m g)")
+
+    def __post_init__(self) -> None:
+        # Only the new distribution fields are checked here (the defaults skip it): the other
+        # fields keep being validated by the scenario loader and the plants.
+        if self.pressure_grid is None and tuple(self.com_offset) == (0.0, 0.0):
+            return
+        grid = check_pressure(self.size, self.pressure, self.com_offset, self.pressure_grid)
+        object.__setattr__(self, "com_offset", (float(self.com_offset[0]),
+                                                float(self.com_offset[1])))
+        object.__setattr__(self, "pressure_grid", grid)
+
+
+def check_pressure(size: tuple[float, float], pressure: str,
+                   com_offset: tuple[float, float] = (0.0, 0.0),
+                   pressure_grid: object = None) -> tuple[tuple[float, ...], ...] | None:
+    """Validate a support pressure distribution (see :class:`ObjectParams`); returns the grid as
+    a tuple of float tuples (or None). Errors name the field (``object.com_offset``).
+
+    ``com_offset`` keeps the pressure non-negative: linear pressure over a ``L × W`` footprint
+    with its centroid at ``(dx, dy)`` is ``∝ 1 + 12 dx x / L² + 12 dy y / W²``, ≥ 0 at every
+    corner iff ``6|dx|/L + 6|dy|/W ≤ 1`` (the footprint's kern); the bilinear corner loads
+    ``¼(1 ± 2dx/L)(1 ± 2dy/W)`` need ``|dx| ≤ L/2``, ``|dy| ≤ W/2``.
+    """
+    length, width = float(size[0]), float(size[1])
+    if not (length > 0 and width > 0):
+        raise ValueError(f"object.size: both sides must be > 0 to place a pressure "
+                         f"distribution, got {size!r}")
+    if pressure not in ("uniform", "corners"):
+        raise ValueError(f"object.pressure: {pressure!r} is not allowed; choose one of "
+                         "uniform, corners")
+    dx, dy = (float(v) for v in com_offset)
+    if not (math.isfinite(dx) and math.isfinite(dy)):
+        raise ValueError(f"object.com_offset: must be finite, got {com_offset!r}")
+    if pressure_grid is not None:
+        if pressure != "uniform":
+            raise ValueError("object.pressure_grid: replaces the uniform pressure; it cannot be "
+                             f"combined with pressure = {pressure!r}")
+        if dx or dy:
+            raise ValueError("object.pressure_grid: the grid sets its own centre of pressure; "
+                             f"leave object.com_offset at (0, 0), got {com_offset!r}")
+        return _check_grid(pressure_grid)
+    if pressure == "uniform" and 6.0 * abs(dx) / length + 6.0 * abs(dy) / width > 1.0 + 1e-12:
+        kern = 6.0 * abs(dx) / length + 6.0 * abs(dy) / width
+        raise ValueError(
+            f"object.com_offset: {com_offset!r} makes the linear pressure negative at a corner; "
+            f"need 6|dx|/length + 6|dy|/width <= 1 (got {kern:.3f})")
+    if pressure == "corners" and (abs(dx) > 0.5 * length or abs(dy) > 0.5 * width):
+        raise ValueError(f"object.com_offset: {com_offset!r} lies outside the footprint; the "
+                         "corner loads need |dx| <= length/2 and |dy| <= width/2")
+    return None
+
+
+def _check_grid(grid: object) -> tuple[tuple[float, ...], ...]:
+    where = "object.pressure_grid"
+    if not isinstance(grid, list | tuple) or not grid:
+        raise ValueError(f"{where}: expected a non-empty list of rows, got {grid!r}")
+    rows: list[tuple[float, ...]] = []
+    for i, row in enumerate(grid):
+        if not isinstance(row, list | tuple) or not row:
+            raise ValueError(f"{where}[{i}]: expected a non-empty list of numbers, got {row!r}")
+        if len(row) != len(grid[0]):
+            raise ValueError(f"{where}[{i}]: has {len(row)} values, row 0 has {len(grid[0])}; "
+                             "the grid must be rectangular")
+        vals = []
+        for j, v in enumerate(row):
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{where}[{i}][{j}]: expected a finite number, got {v!r}")
+            if v < 0:
+                raise ValueError(f"{where}[{i}][{j}]: pressure must be >= 0, got {v!r}")
+            vals.append(float(v))
+        rows.append(tuple(vals))
+    if len(rows) > _GRID_MAX or len(rows[0]) > _GRID_MAX:
+        raise ValueError(f"{where}: at most {_GRID_MAX} x {_GRID_MAX} cells, got "
+                         f"{len(rows)} x {len(rows[0])}")
+    if not any(any(r) for r in rows):
+        raise ValueError(f"{where}: all cells are zero; the box must rest on something")
+    return tuple(rows)
 
 
 @dataclass(frozen=True)

@@ -46,9 +46,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.geometry import pose_ahead
 from pushmpc.interfaces import Measurement
-from pushmpc.model.limit_surface import GRAVITY, rectangle_polar_moment
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
+from pushmpc.plants.mujoco_support import (
+    SupportCells,
+    add_support,
+    calibrate_support,
+    support_cells,
+)
 from pushmpc.plants.settings import MujocoSettings
 
 if TYPE_CHECKING:
@@ -60,7 +65,7 @@ __all__ = [
     "PlantGeometry",
     "assets_dir",
     "build_model",
-    "support_points",
+    "support_cells",
 ]
 
 # --- Modelling constants of the Pioneer 3-DX body (see assets/pioneer3dx.xml) -----------------
@@ -82,12 +87,6 @@ _COM_HEIGHT = 0.15  # chassis centre of mass above the floor [m]
 _INERTIA_BOX_HEIGHT = 0.18  # height of the box (body length x body width) whose inertia
 #                             approximates the chassis' [m]
 
-# --- The package's floor friction (see assets/scene.xml) ---------------------------------------
-_N_SUPPORT = 4  # support points of the package (sites support0..3 of scene.xml)
-_N_DIRECTIONS = 16  # dry-friction directions (tendons) per support point
-_ANCHOR_DISTANCE = 1000.0  # friction tendon anchors [m]: direction drift 1 mrad per metre moved
-_FRICTION_CLASS = "support_friction"  # scene.xml's default class of the friction tendons
-
 _SETTLE_TIME = 0.2  # settling of the contacts after reset [s]
 
 #: Integral gain of the wheel speed servos [N·m/rad]: integral time kv/ki = 50 ms with the default
@@ -98,30 +97,6 @@ DEFAULT_WHEEL_KI = 400.0
 def assets_dir() -> Path:
     """Folder holding ``scene.xml`` and ``pioneer3dx.xml``."""
     return Path(str(resources.files("pushmpc") / "assets"))
-
-
-def support_points(obj: ObjectParams) -> NDArray[np.float64]:
-    """The four support points ``(4, 2)`` [m] of the package in its own frame, each carrying
-    ``m g / 4``.
-
-    Four points at the same distance ``ρ`` from the centre give a pure-torque friction limit
-    ``μ m g ρ`` and a pure-force limit ``μ m g``.
-
-    * ``"uniform"``: ``ρ = (1/A) ∬ |r| dA``, the footprint's mean distance from its centre, so the
-      two limits are those of uniform pressure (:meth:`pushmpc.model.limit_surface.LimitSurface.
-      rectangle`); the points keep the footprint's aspect ratio. For a square of side ``a`` they
-      are the corners of a square of half-side ``0.3826 a / √2`` (DESIGN.md §3).
-    * ``"corners"``: the footprint's corners (a rigid box on a flat floor, torque limit
-      ``μ m g √(L² + W²)/2``).
-    """
-    length, width = obj.size
-    if obj.pressure == "corners":
-        ax, ay = 0.5 * length, 0.5 * width
-    else:
-        rho = rectangle_polar_moment(length, width) / (length * width)
-        scale = rho / (0.5 * math.hypot(length, width))
-        ax, ay = 0.5 * length * scale, 0.5 * width * scale
-    return np.array([[ax, ay], [-ax, ay], [-ax, -ay], [ax, -ay]])
 
 
 @dataclass(frozen=True)
@@ -215,12 +190,15 @@ def _edit_robot(spec: mujoco.MjSpec, robot: RobotParams, settings: MujocoSetting
         joint.actfrcrange = [-settings.wheel_torque, settings.wheel_torque]
 
 
-def _edit_package(spec: mujoco.MjSpec, obj: ObjectParams) -> None:
+def _edit_package(spec: mujoco.MjSpec, obj: ObjectParams) -> SupportCells | None:
     length, width = obj.size
     h = obj.height
     body = spec.body("package")
     body.pos = [0.0, 0.0, 0.5 * h]
-    _set_box_inertial(body, obj.mass, (length, width, h))
+    # The contents' centre of mass sits above the centre of pressure (static equilibrium).
+    cells = support_cells(obj)
+    cop = cells.weights @ cells.points
+    _set_box_inertial(body, obj.mass, (length, width, h), (float(cop[0]), float(cop[1]), 0.0))
     box = spec.geom("package_box")
     box.size = [0.5 * length, 0.5 * width, 0.5 * h]
     box.friction = [obj.mu_pusher, box.friction[1], box.friction[2]]
@@ -230,28 +208,9 @@ def _edit_package(spec: mujoco.MjSpec, obj: ObjectParams) -> None:
         pair.friction = [obj.mu_pusher, obj.mu_pusher, *pair.friction[2:]]
         # A zero friction coefficient is a frictionless contact: condim 1.
         pair.condim = 3 if obj.mu_pusher > 0 else 1
-    # Floor friction (see scene.xml): support point i of _N_SUPPORT gets _N_DIRECTIONS spatial
-    # tendons "friction{i}_{k}" from a far world anchor "anchor{i}_{k}" in the fixed direction
-    # phi = (k + i / _N_SUPPORT) pi / _N_DIRECTIONS to the point, each with dry friction
-    # (frictionloss) fl. The mean over directions psi of sum_k |cos(phi_k - psi)| is 2 n / pi: with
-    # this fl each point's sliding friction averages mu_ground m g / 4 over all directions.
-    # Anchors are world sites and tendons are numbered i-major, k-minor, the order of the
-    # hand-written MJCF this replaces (the same compiled model, bit for bit).
-    fl = obj.mu_ground * obj.mass * GRAVITY / _N_SUPPORT * math.pi / (2.0 * _N_DIRECTIONS)
-    tendon_class = spec.find_default(_FRICTION_CLASS)
-    if tendon_class is None:
-        raise ValueError(f"scene has no default class {_FRICTION_CLASS!r}")
-    for i, (x, y) in enumerate(support_points(obj)):
-        spec.site(f"support{i}").pos = [float(x), float(y), -0.5 * h]
-        for k in range(_N_DIRECTIONS):
-            phi = (k + i / _N_SUPPORT) * math.pi / _N_DIRECTIONS
-            spec.worldbody.add_site(name=f"anchor{i}_{k}", group=5,
-                                    pos=[_ANCHOR_DISTANCE * math.cos(phi),
-                                         _ANCHOR_DISTANCE * math.sin(phi), 0.0])
-            tendon = spec.add_tendon(default=tendon_class, name=f"friction{i}_{k}",
-                                     frictionloss=fl)
-            tendon.wrap_site(f"anchor{i}_{k}")
-            tendon.wrap_site(f"support{i}")
+    # Floor friction (see scene.xml and plants.mujoco_support): support spheres on the bottom
+    # face with fixed-normal-force elliptic floor contacts, calibrated after compiling.
+    return add_support(spec, obj, cells)
 
 
 def build_model(robot: RobotParams, obj: ObjectParams, settings: MujocoSettings | None = None,
@@ -265,11 +224,14 @@ def build_model(robot: RobotParams, obj: ObjectParams, settings: MujocoSettings 
     settings = MujocoSettings() if settings is None else settings
     spec = mujoco.MjSpec.from_file(str(assets_dir() / "scene.xml"))
     _edit_robot(spec, robot, settings, wheel_ki)
-    _edit_package(spec, obj)
+    cells = _edit_package(spec, obj)
     spec.option.timestep = settings.timestep
     spec.option.iterations = settings.iterations
     spec.option.noslip_iterations = settings.noslip_iterations
-    return spec.compile()
+    model = spec.compile()
+    if cells is not None:
+        calibrate_support(model, obj, cells)
+    return model
 
 
 def _geometry(model: mujoco.MjModel) -> PlantGeometry:
