@@ -243,15 +243,16 @@ def held_twist(pkg: Package, twist_body: Array, yaw: float = 0.0, settle: float 
     return np.r_[R.T @ f[:2], f[2]], np.r_[R.T @ v[:2], v[2]]
 
 def exact_slide(law: ExactLaw, obj: ObjectParams, inertia_cm: float, com: Array,
-                twist0_body: Array, wrench_world: Array, T: float) -> Array:
+                twist0_body: Array, wrench_world: Array, T: float, h: float = 1e-4) -> Array:
     """Pose ``(x, y, ψ)`` of the footprint's centre after ``T`` under a constant world wrench
     (force at the centre, torque about it), from the body twist ``twist0_body`` at the origin;
     Newton–Euler about the centre of mass (``com``, body frame).
 
     Distributed pressure: the law is continuous away from rest, RK45 (rtol 1e-8). Point supports
     (``"corners"``): a support point can stick while the box pivots on it, so the law is
-    integrated by implicit (backward-Euler) time steps of 0.1 ms, each the exact minimization
-    of ``½ Δuᵀ M Δu + h Σ F_i |v_i|`` over the end-of-step velocities (Newton iterations).
+    integrated by implicit (backward-Euler) time steps of ``h`` (0.1 ms), each the exact
+    minimization of ``½ Δuᵀ M Δu + h Σ F_i |v_i|`` over the end-of-step velocities (Newton
+    iterations).
     """
     m = obj.mass
     Fa, ta = np.asarray(wrench_world[:2], float), float(wrench_world[2])
@@ -277,7 +278,7 @@ def exact_slide(law: ExactLaw, obj: ObjectParams, inertia_cm: float, com: Array,
         sol = solve_ivp(rhs, (0.0, T), s0, method="RK45", rtol=1e-8, atol=1e-10)
         return sol.y[:3, -1]
     return _implicit_slide(law, m, inertia_cm, com, np.asarray(twist0_body, float), Fa, ta, T,
-                           to_cm)
+                           to_cm, h)
 
 
 def _implicit_slide(law: ExactLaw, m: float, inertia_cm: float, com: Array, tw0: Array,

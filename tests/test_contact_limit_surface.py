@@ -374,3 +374,121 @@ def test_twist_direction_is_normal_to_limit_surface() -> None:
     np.testing.assert_allclose(np.linalg.norm(t), 1.0, rtol=1e-15)
     g = np.array([2.0 / 16, -1.0 / 16, 0.3 * 4.0])
     np.testing.assert_allclose(t, g / np.linalg.norm(g), rtol=1e-14)
+
+
+# --- support pressure distributions (issue 13) -----------------------------------------------
+def _linear_moment_dblquad(L: float, W: float, dx: float, dy: float,
+                           c: tuple[float, float]) -> float:
+    """∬ p |r − c| dA / ∬ p dA for p = 1 + 12 dx x/L² + 12 dy y/W², split at c (no cusp)."""
+    def p(x: float, y: float) -> float:
+        return 1.0 + 12.0 * dx * x / L**2 + 12.0 * dy * y / W**2
+
+    total = 0.0
+    for xa, xb in ((-L / 2, c[0]), (c[0], L / 2)):
+        for ya, yb in ((-W / 2, c[1]), (c[1], W / 2)):
+            total += dblquad(lambda y, x: p(x, y) * np.hypot(x - c[0], y - c[1]), xa, xb,
+                             ya, yb, epsabs=1e-12, epsrel=1e-10)[0]
+    return total / (L * W)  # ∬ p dA = L W
+
+
+def test_for_support_defaults_are_the_closed_forms() -> None:
+    for size in ((0.3, 0.3), (0.45, 0.25)):
+        ls = LimitSurface.for_support(*size, 2.0, 0.5, "uniform")
+        assert ls == LimitSurface.rectangle(*size, 2.0, 0.5)
+        corners = LimitSurface.for_support(*size, 2.0, 0.5, "corners")
+        np.testing.assert_allclose(corners.m_max, 9.81 * 0.5 * np.hypot(*size), rtol=1e-15)
+    with pytest.raises(ValueError, match="pressure"):
+        LimitSurface.for_support(0.3, 0.3, 2.0, 0.5, "edges")
+
+
+@pytest.mark.parametrize(("size", "offset"), [((0.3, 0.3), (0.03, -0.02)),
+                                             ((0.45, 0.25), (-0.06, 0.0))])
+def test_for_support_com_offset_against_dblquad(size, offset) -> None:
+    """Linear pressure: the pure-couple torque is f_max · min_c ∬ p|r − c| / ∬ p (independent:
+    c by Weiszfeld on a 400 × 400 midpoint grid, the minimum, which is stationary in c, by the
+    split dblquad there)."""
+    L, W = size
+    ls = LimitSurface.for_support(L, W, 2.0, 0.5, "uniform", com_offset=offset)
+    assert ls.f_max == pytest.approx(9.81)
+    n = 400
+    x = ((np.arange(n) + 0.5) / n - 0.5) * L
+    y = ((np.arange(n) + 0.5) / n - 0.5) * W
+    X, Y = (a.ravel() for a in np.meshgrid(x, y, indexing="ij"))
+    p = 1.0 + 12.0 * offset[0] * X / L**2 + 12.0 * offset[1] * Y / W**2
+    c = np.array(offset, dtype=float)
+    for _ in range(300):
+        q = p / np.maximum(np.hypot(X - c[0], Y - c[1]), 1e-12)
+        c = np.array([q @ X, q @ Y]) / q.sum()
+    np.testing.assert_allclose(ls.m_max, 9.81 * _linear_moment_dblquad(L, W, *offset, tuple(c)),
+                               rtol=3e-5)
+    # off-centre contents turn more easily than centred ones (the median moves, |r−c| shrinks)
+    assert ls.m_max < LimitSurface.rectangle(L, W, 2.0, 0.5).m_max
+
+
+def test_for_support_pressure_grid() -> None:
+    """Piecewise-constant grids: all ones is the uniform box; a half-empty grid is the half
+    box's closed form; the scale of the values does not matter."""
+    ref = LimitSurface.rectangle(0.3, 0.3, 2.0, 0.5)
+    ones = LimitSurface.for_support(0.3, 0.3, 2.0, 0.5, "uniform",
+                                    pressure_grid=[[1.0, 1.0, 1.0]] * 2)
+    np.testing.assert_allclose(ones.m_max, ref.m_max, rtol=2e-5)
+    half = LimitSurface.for_support(0.3, 0.3, 2.0, 0.5, "uniform", pressure_grid=[[0], [3]])
+    np.testing.assert_allclose(half.m_max, 9.81 * rectangle_polar_moment(0.15, 0.3) / 0.045,
+                               rtol=5e-5)
+    scaled = LimitSurface.for_support(0.3, 0.3, 2.0, 0.5, "uniform",
+                                      pressure_grid=[[0.0], [1.0]])
+    assert scaled == half
+
+
+def test_for_support_corner_loads_off_centre() -> None:
+    """Bilinear corner loads ¼(1 ± 2dx/L)(1 ± 2dy/W): the couple centre minimizes the weighted
+    distance sum (independent: Nelder–Mead)."""
+    from scipy.optimize import minimize
+
+    L, W, dx, dy = 0.4, 0.3, 0.08, -0.03
+    sx, sy = np.array([1, -1, -1, 1]), np.array([1, 1, -1, -1])
+    pts = np.stack([sx * L / 2, sy * W / 2], axis=1)
+    w = 0.25 * (1 + 2 * dx * sx / L) * (1 + 2 * dy * sy / W)
+    res = minimize(lambda c: float(w @ np.hypot(*(pts - c).T)), x0=np.zeros(2),
+                   method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14})
+    ls = LimitSurface.for_support(L, W, 3.0, 0.4, "corners", com_offset=(dx, dy))
+    np.testing.assert_allclose(ls.m_max, 0.4 * 3.0 * 9.81 * res.fun, rtol=1e-8)
+
+
+def test_for_object_passes_every_distribution_field() -> None:
+    from pushmpc.model.params import ObjectParams
+
+    obj = ObjectParams(size=(0.4, 0.3), mass=3.0, mu_ground=0.4, com_offset=(0.02, 0.01))
+    assert LimitSurface.for_object(obj) == LimitSurface.for_support(
+        0.4, 0.3, 3.0, 0.4, "uniform", com_offset=(0.02, 0.01))
+    grid = ObjectParams(pressure_grid=((1, 2), (3, 4)))
+    assert LimitSurface.for_object(grid) == LimitSurface.for_support(
+        0.3, 0.3, 2.0, 0.5, "uniform", pressure_grid=((1, 2), (3, 4)))
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"com_offset": (0.03, 0.03)}, r"object\.com_offset: .*negative.*1\.200"),
+    ({"com_offset": (-0.051, 0.0)}, r"object\.com_offset"),
+    ({"com_offset": (0.2, 0.0), "pressure": "corners"}, r"object\.com_offset: .*outside"),
+    ({"pressure_grid": ((1.0,),), "pressure": "corners"}, r"object\.pressure_grid: .*corners"),
+    ({"pressure_grid": ((1.0,),), "com_offset": (0.01, 0.0)}, r"object\.pressure_grid: .*offset"),
+    ({"pressure_grid": ((1.0, 2.0), (1.0,))}, r"object\.pressure_grid\[1\]: .*rectangular"),
+    ({"pressure_grid": ((1.0, -2.0),)}, r"object\.pressure_grid\[0\]\[1\]: .*>= 0"),
+    ({"pressure_grid": ((0.0, 0.0),)}, r"object\.pressure_grid: all cells are zero"),
+    ({"pressure_grid": ((1.0, float("nan")),)}, r"object\.pressure_grid\[0\]\[1\]: .*finite"),
+    ({"pressure_grid": ()}, r"object\.pressure_grid: expected a non-empty list"),
+])
+def test_object_params_reject_bad_distributions(kwargs, match) -> None:
+    from pushmpc.model.params import ObjectParams
+
+    with pytest.raises(ValueError, match=match):
+        ObjectParams(**kwargs)
+
+
+def test_object_params_accept_the_kern_edge() -> None:
+    """6|dx|/L + 6|dy|/W = 1: zero pressure along one corner, still valid."""
+    from pushmpc.model.params import ObjectParams
+
+    obj = ObjectParams(com_offset=(0.025, 0.025))
+    ls = LimitSurface.for_object(obj)
+    assert 0 < ls.m_max < LimitSurface.rectangle(0.3, 0.3, 2.0, 0.5).m_max

@@ -382,3 +382,38 @@ def test_no_source_file_over_600_lines() -> None:
     long = {str(f.relative_to(root)): n for f in root.rglob("*.py")
             if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
     assert not long, long
+
+
+# --------------------------------------------------------------------------- issue 13
+def test_pressure_grid_and_com_offset_from_toml(tmp_path: Path) -> None:
+    """A list of lists of numbers (TOML ints become floats); com_offset as [dx, dy]."""
+    p = tmp_path / "grid.toml"
+    p.write_text('[object]\npressure_grid = [[1, 2.5], [0, 1], [1, 1]]\n'
+                 '[[task.segments]]\nkind = "line"\nlength = 1.0\n')
+    sc = load_scenario(p)
+    assert sc.object.pressure_grid == ((1.0, 2.5), (0.0, 1.0), (1.0, 1.0))
+    assert all(isinstance(v, float) for row in sc.object.pressure_grid for v in row)
+    sc = scenario_from_dict(_with("object.com_offset", [0.02, -0.01]))
+    assert sc.object.com_offset == (0.02, -0.01)
+    assert scenario_from_dict(_minimal()).object.pressure_grid is None
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "starts", "expect"),
+    [
+        ("object.pressure_grid", 1.0, "object.pressure_grid:", "list of rows"),
+        ("object.pressure_grid", [1.0, 2.0], "object.pressure_grid:", "list of rows"),
+        ("object.pressure_grid", [[1.0, "a"]], "object.pressure_grid[0][1]:", "number"),
+        ("object.pressure_grid", [[1.0, True]], "object.pressure_grid[0][1]:", "number"),
+        ("object.pressure_grid", [[1.0, 2.0], [1.0]], "object.pressure_grid[1]:", "rectangular"),
+        ("object.pressure_grid", [[1.0, -1.0]], "object.pressure_grid[0][1]:", ">= 0"),
+        ("object.pressure_grid", [[0, 0], [0, 0]], "object.pressure_grid:", "zero"),
+        ("object.pressure_grid", [], "object.pressure_grid:", "non-empty"),
+        ("object.com_offset", [0.04, 0.02], "object.com_offset:", "negative"),
+        ("object.com_offset", [0.02], "object.com_offset:", "list of 2 numbers"),
+    ],
+)
+def test_bad_pressure_distribution_names_field(path: str, value, starts: str,
+                                               expect: str) -> None:
+    msg = _error(_with(path, value))
+    assert msg.startswith(starts) and expect in msg, msg

@@ -144,6 +144,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
                 raise ScenarioError(f"{full}: expected a non-empty list of [[task.segments]]")
             kwargs[name] = tuple(_build(Segment, s, f"{full}[{i}]") for i, s in enumerate(value))
             continue
+        if name == "pressure_grid":  # object.pressure_grid: a list of rows of numbers
+            kwargs[name] = _grid(full, value)
+            continue
         ftype = hints[name]
         if get_origin(ftype) in (Union, types.UnionType):  # optional field: X | None
             ftype = next(a for a in get_args(ftype) if a is not type(None))
@@ -169,7 +172,22 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             kwargs[name] = _check_number(full, value, ftype, meta)
         else:  # pragma: no cover - schema error
             raise TypeError(f"unsupported field type {ftype} for {full}")
-    return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except ValueError as exc:  # a dataclass's own cross-field check; its message names the field
+        raise ScenarioError(str(exc)) from None
+
+
+def _grid(name: str, value: Any) -> tuple[tuple[float, ...], ...]:
+    """A list of lists of numbers (its shape and values are checked by the dataclass)."""
+    if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
+        raise ScenarioError(f"{name}: expected a list of rows of numbers ([[1.0, 0.5], ...]), "
+                            f"got {value!r}")
+    for i, row in enumerate(value):
+        for j, v in enumerate(row):
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ScenarioError(f"{name}[{i}][{j}]: expected a number, got {v!r}")
+    return tuple(tuple(float(v) for v in row) for row in value)
 
 
 def check_scenario(sc: Scenario) -> None:

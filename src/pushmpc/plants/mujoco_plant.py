@@ -3,12 +3,13 @@
 The model is the MJCF pair ``assets/pioneer3dx.xml`` (robot) and ``assets/scene.xml`` (floor,
 package, camera), edited at construction through :class:`mujoco.MjSpec` so that every value of
 :class:`~pushmpc.model.params.RobotParams`, :class:`~pushmpc.model.params.ObjectParams` and
-:class:`~pushmpc.plants.settings.MujocoSettings` is honoured; the package's 64 floor-friction
-tendons and their anchors are generated here, not written out in the XML. The plant is a physical
-model in its own right: it shares no code with the controller's prediction model. ``scene.xml``
-explains the physics choices (Euler integrator, explicit bumper–package contact pairs, the
-package's floor friction as dry friction of 4 support points in 16 directions each instead of a
-MuJoCo contact).
+:class:`~pushmpc.plants.settings.MujocoSettings` is honoured; the package's floor-friction
+support points are generated here (:mod:`pushmpc.plants.mujoco_support`), not written out in the
+XML. The plant is a physical model in its own right: it shares no code with the controller's
+prediction model. ``scene.xml`` explains the physics choices (Euler integrator, explicit
+bumper–package contact pairs, the package on planar joints with its floor friction from
+fixed-normal-force support contacts following the exact Coulomb law of ``object.pressure``,
+``com_offset`` and ``pressure_grid``).
 
 What the plant does per control period ``Ts``, like a Pioneer 3-DX taking ``cmd_vel`` over ROS
 (paper, Section "Simulations"):

@@ -3,13 +3,14 @@ pressure, realised as elliptic-cone contacts whose normal force is fixed.
 
 The exact friction of a box sliding with twist ``(v, ω)`` on a support pressure ``p`` is
 ``F = −μ ∬ p v̂ dA``, ``τ = −μ ∬ p (r × v̂) dA`` (``v(r) = v + ω ẑ × r``). The footprint is cut
-into about 16 cells of equal weight (:func:`support_cells`: strips of equal weight along the
-length, each cut into cells of equal weight along the width). Each cell becomes one support
-point at its centre of pressure ``c_i``, carrying its weight ``w_i m g``, with an isotropic
-Coulomb disc for sliding and a torsional friction of radius ``ρ_i`` for turning on the spot,
-coupled as MuJoCo's elliptic friction cone couples them:
+into at most 12 cells of equal weight (:func:`support_cells`: strips of equal weight along one
+axis, each cut into cells of equal weight along the other; 4 × 3 for a square, more cells along
+the axis whose pressure varies more). Each cell becomes one support point at its centre of
+pressure ``c_i``, carrying its weight ``w_i m g``, with an isotropic Coulomb disc for sliding
+and a torsional friction of radius ``ρ_i`` for turning on the spot, coupled as MuJoCo's
+elliptic friction cone couples them:
 ``(f, τ_spin) = −μ w_i m g (v_i, ρ_i² ω) / √(|v_i|² + ρ_i² ω²)``. This is exact for a cell
-that translates, exact to second order in the cell's size when the instantaneous centre of
+that translates, off by second order in the cell's size when the instantaneous centre of
 rotation is far from it, and bounded otherwise. ``ρ_i = α · (RMS radius of the cell's
 pressure about c_i)``, one ``α`` per package (≈ 0.7–0.8) solved for so that the pure-couple
 breakaway torque of the cells equals the exact one. The force breakaway ``μ m g`` (through
@@ -22,10 +23,17 @@ load). The package moves on planar joints, so a contact's normal direction is no
 freedom (its Jacobian row is zero) and its normal force is whatever the constraint's reference
 and regularization give; with a fixed penetration and solver impedance it is constant. The
 plant calibrates it once after compiling (:func:`calibrate_support`) and sets each pair's
-friction coefficients so that ``μ_1 f_n = μ_ground w_i m g`` and ``μ_3 / μ_1 = ρ_i``. The
-torsional coefficient is kept at MuJoCo's minimum friction (1e-5, a 5 % margin) so that the
-sliding part of the normal force that MuJoCo's elliptic cone adds is negligible (it grows with
-``μ_1²``: below 0.2 % of the friction at 0.2 m/s).
+friction coefficients so that ``μ_1 f_n = μ_ground w_i m g`` and ``μ_3 / μ_1 = ρ_i``.
+
+MuJoCo's elliptic cone adds a normal force that grows with the slip speed (the "spurious
+separating force" of ``scene.xml``; here it cannot lift the box but raises its friction). It
+grows with ``μ_1²``, so the torsional coefficient is kept at MuJoCo's smallest friction
+coefficient (1e-5, with a 5 % margin): then the friction rises by about 0.2 % at 0.2 m/s and
+0.4 % at 0.4 m/s. What is left trades against creep below the limit through the contacts'
+impedance ``d`` and slip damping ``b`` (``solimp``, ``solreffriction``; measured: the product of
+the two is fixed by ``μ_1``); ``d = 0.99``, ``b ≈ 200 /s`` keep creep under 0.1 mm in 3 s at
+0.8× the limit with the default 10 no-slip iterations. A point load (``condim`` 3, ``μ_1`` at
+the floor) has no such coupling and gets ``d = 0.9999``.
 """
 
 from __future__ import annotations

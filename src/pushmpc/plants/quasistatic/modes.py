@@ -7,7 +7,9 @@ surface (Goyal, Ruina & Papadopoulos 1991; Lee & Cutkosky 1991; the paper's Sect
 Object Model"): by the principle of maximal dissipation the box's twist is ``V ∝ H w`` with
 ``H = diag(1/f_max², 1/f_max², 1/m_max²)``, :class:`~pushmpc.model.limit_surface.LimitSurface`.
 ``pressure = "uniform"`` uses :meth:`LimitSurface.rectangle`; ``"corners"`` (support at the four
-corners) uses ``f_max = μ_g m g`` and ``m_max = μ_g m g · (half-diagonal)``.
+corners) uses ``f_max = μ_g m g`` and ``m_max = μ_g m g · (half-diagonal)``; ``com_offset`` and
+``pressure_grid`` take their exact breakaway torque (:meth:`LimitSurface.for_support`), the
+ellipsoid staying centred on the box (the coupling of an off-centre load is not modelled here).
 
 At every contact point of the manifold (:mod:`.contact`) Coulomb friction (``μ = mu_pusher``)
 holds with ``λ_n ≥ 0`` complementary to the normal gap rate and the tangential force inside the

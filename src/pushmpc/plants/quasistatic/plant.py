@@ -166,7 +166,8 @@ class QuasiStaticPlant:
         self._angacc = float(robot.max_ang_accel)
         self._half = (0.5 * length, 0.5 * width)
         ls = LimitSurface.for_support(length, width, obj.mass, obj.mu_ground, obj.pressure,
-                                      GRAVITY)
+                                      GRAVITY, com_offset=obj.com_offset,
+                                      pressure_grid=obj.pressure_grid)
         self.limit_surface = ls
         """The box's floor friction (:class:`~pushmpc.model.limit_surface.LimitSurface`)."""
         self._k = (ls.f_max / ls.m_max) ** 2
