@@ -145,7 +145,7 @@ def main() -> None:
                   file=sys.stderr, flush=True)
     head = ("| distribution | model | direction error median / max [°] at 0.01, 0.05, 0.2 m/s "
             "| magnitude min–max | slides 1.1× / 1.5× median / max [% of corner travel] "
-            "| breakaway force, couple [× exact] | creep 0.8×, 3 s [mm] "
+            "| breakaway force; couple [% off exact, ±0.04] | creep 0.8×, 3 s [mm] "
             "| ellipsoid median / max [°] |")
     print(head)
     print("|" + "---|" * 8)
@@ -155,8 +155,9 @@ def main() -> None:
         hi = max(r[f"mag{v}"][1] for v in SPEEDS)
         sl = ", ".join(f"{100 * r[f'slide{k}'][0]:.2f} / {100 * r[f'slide{k}'][1]:.2f}"
                        for k in (1.1, 1.5))
-        bf = r["breakaway_force"]
-        br = f"{min(bf):.4f}–{max(bf):.4f}, {r['breakaway_couple']:.4f}"
+        bf = [100 * (b - 1) for b in r["breakaway_force"]]
+        bc = 100 * (r["breakaway_couple"] - 1)
+        br = f"{min(bf):+.2f} … {max(bf):+.2f}; {bc:+.2f}"
         print(f"| {r['name']} | {r['model']} | {dirs} | {lo:.3f}–{hi:.3f} | {sl} | {br} "
               f"| {1e3 * r['creep']:.3f} | {r['ellipsoid'][0]:.1f} / {r['ellipsoid'][1]:.1f} |")
 

@@ -228,9 +228,10 @@ class LimitSurface:
         Both are exact breakaway loads: a force through the centre of pressure slides the box
         at ``f_max``, a pure couple turns it (about :func:`couple_centre`) at ``m_max``. The
         ellipsoid through them is an approximation of the exact law: its wrench direction is
-        off by median 3.6°, max 8.4° (uniform square, 400 twist directions; the README's table
-        gives the others). It is centred on the footprint's centre, so for an off-centre
-        pressure it also misses the force-torque coupling.
+        off by median 5.1°, max 9.8° for the uniform square (400 twist directions,
+        ``benchmarks/bench_support_model.py``; corners 8.7° / 21°, the README's table gives
+        the others). It is centred on the footprint's centre, so for an off-centre pressure it
+        also misses the force-torque coupling (12° / 25° for the README's example).
         """
         if tuple(com_offset) == (0.0, 0.0) and pressure_grid is None:
             if pressure == "uniform":
