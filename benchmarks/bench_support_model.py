@@ -18,7 +18,7 @@ in ``tests/support_validation.py``, an implementation independent of the plant):
   (direction error over the same twist directions).
 
 Prints a Markdown table (the README's). Run: ``python benchmarks/bench_support_model.py
-[--directions 64] [--slides 16] [--only NAME ...]``; about 5 minutes on the development machine.
+[--directions 64] [--slides 16] [--only NAME ...]``; about 3–4 minutes on the development machine.
 """
 
 from __future__ import annotations
