@@ -39,6 +39,9 @@ def path(segments=LINE_ARC, speed=0.15):
 
 
 def controller(ref=None, robot=ROBOT, **settings):
+    """The paper's formulation (robot tracking, ``object_feedback`` off) unless told otherwise:
+    these tests and the dense oracle are about the QP of the paper's Algorithm 1."""
+    settings.setdefault("object_feedback", False)
     return LTVMPC.for_object(MPCSettings(**settings), robot, OBJ, ref or path(), V_NOM)
 
 

@@ -37,6 +37,7 @@ from pushmpc.scenario import (
     load_scenario,
     scenario_from_dict,
 )
+from pushmpc.uncertainty import FaultSettings, SensingSettings
 
 LONG = os.environ.get("PUSHMPC_HYPOTHESIS_LONG") == "1"
 FAST = settings(max_examples=60, deadline=None, derandomize=True, database=None,
@@ -47,7 +48,11 @@ long_run = [pytest.mark.hypothesis_long,
             pytest.mark.skipif(not LONG, reason="long property run: make test-long")]
 
 SECTIONS: dict[str, type] = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
-                             "controller": MPCSettings, "mujoco": MujocoSettings}
+                             "controller": MPCSettings, "mujoco": MujocoSettings,
+                             "sensing": SensingSettings, "faults": FaultSettings}
+#: Fields with a structure of their own (tables of tables, lists of tables, grids), covered by
+#: their own tests (tests/test_uncertainty.py, tests/test_support_model.py), not generated here.
+STRUCTURED = {"true_object", "disturbances", "pressure_grid"}
 
 
 # ----------------------------------------------------------------------------- the schema
@@ -69,7 +74,7 @@ def _fields_of(cls: type, prefix: list[Any]) -> list[Field]:
     hints = get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
-        if f.name == "segments":
+        if f.name == "segments" or f.name in STRUCTURED:
             continue
         t = hints[f.name]
         if get_origin(t) in (Union, types.UnionType):
@@ -226,6 +231,14 @@ def to_dict(sc: Scenario) -> dict[str, Any]:
     d = plain(dataclasses.asdict(sc))
     if sc.task.goal is not None:
         d["task"].pop("segments", None)
+    # the structured fields, in the document's own form (tested in their own files)
+    d.pop("true_object", None)
+    if sc.true_object:
+        d["true_object"] = plain(dict(sc.true_object))
+    if not sc.disturbances:
+        d.pop("disturbances", None)
+    if not d["object"].get("pressure_grid"):
+        d["object"].pop("pressure_grid", None)
     return d
 
 
