@@ -254,8 +254,13 @@ def test_true_object_changes_the_plant_not_the_controller(plant: str) -> None:
     assert ctrl.limit_surface.f_max == pytest.approx(0.5 * 2.0 * 9.81, rel=1e-3)
     with make_plant(sc) as p:
         if plant == "mujoco":
+            import mujoco
+
             m = p.model
-            assert m.pair_friction[:, 0] == pytest.approx(0.12)
+            bumper = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, n)
+                      for n in ("bumper_package", "chassis_package")]
+            assert min(bumper) >= 0
+            assert m.pair_friction[bumper, 0] == pytest.approx(0.12)
             assert m.body_mass[p.geometry.package_body] == pytest.approx(3.0)
         else:
             assert p.obj.mu_pusher == 0.12 and p.obj.mass == 3.0
