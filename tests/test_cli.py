@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from pushmpc.cli import main
+from pushmpc.interfaces import TaskFailed
 
 SCEN = """
 name = "cli-test"
@@ -125,3 +126,49 @@ def test_every_shipped_scenario_is_valid():
     assert len(files) >= 6
     for f in files:
         load_scenario(f)
+
+
+def _exit_code(argv: list[str]) -> int:
+    """``main(argv)`` as the console script would end: an exception escaping it exits 1."""
+    try:
+        return main(argv)
+    except Exception:
+        return 1
+
+
+@pytest.mark.parametrize("error", [RuntimeError("injected plant fault"),
+                                   TaskFailed("injected task failure")],
+                         ids=["plant-fault", "task-failed"])
+@pytest.mark.parametrize("cmd", ["run", "reproduce"])
+def test_a_run_failing_midway_leaves_no_output_folder(tmp_path, scenario, monkeypatch, cmd,
+                                                       error):
+    """A failure *inside* a run (the plant raising on its 6th step, after outputs may have been
+    started in the temporary folder) exits non-zero and leaves neither the output folder nor the
+    temporary ``.<out>.*`` folder behind; an existing folder of an earlier run is kept."""
+    from pushmpc.plants.quasistatic import QuasiStaticPlant
+
+    steps = {"n": 0}
+    step = QuasiStaticPlant.step
+
+    def failing_step(self, command):
+        steps["n"] += 1
+        if steps["n"] > 5:
+            raise error
+        return step(self, command)
+
+    monkeypatch.setattr(QuasiStaticPlant, "step", failing_step)
+    work = tmp_path / "work"
+    work.mkdir()
+    out = work / "out"
+    argv = (["run", str(scenario), "--out", str(out)] if cmd == "run"
+            else ["reproduce", "--quick", "--plant", "quasistatic", "--out", str(out)])
+    assert _exit_code(argv) != 0
+    assert steps["n"] == 6
+    assert list(work.iterdir()) == []
+    # a previous result in the output folder survives a failing run
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    steps["n"] = 0
+    assert _exit_code(argv) != 0
+    assert [p.name for p in work.iterdir()] == ["out"]
+    assert [p.name for p in out.iterdir()] == ["summary.json"]

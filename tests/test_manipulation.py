@@ -7,7 +7,6 @@ The planner itself is tested in ``test_planning.py``.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -145,7 +144,7 @@ def test_contact_timeout_raises() -> None:
 def test_task_timeout_raises() -> None:
     sc = manipulation_scenario()
     task = make_task(sc, settings=ManipulationSettings(max_duration=5.0))
-    with pytest.raises(TaskTimeoutError, match="max_duration = 5.0 s"):
+    with pytest.raises(TaskTimeoutError, match=r"max_duration = 5\.0 s"):
         simulate(sc, policy=task)
 
 
@@ -164,15 +163,16 @@ def test_plot_manipulation(quasistatic_run: SimulationResult, tmp_path: Path) ->
     assert out.stat().st_size > 10_000
 
 
-def test_closed_loop_mujoco() -> None:
-    """The same task on the MuJoCo plant."""
-    pytest.importorskip("mujoco")
-    r = simulate(replace(manipulation_scenario(), plant="mujoco"))
-    s = r.summary
+def test_closed_loop_mujoco(quick_reproduction, mujoco_manipulation_log) -> None:
+    """The same task on the MuJoCo plant: the quick reproduction's run of it (one MuJoCo run of
+    the task per test session, shared with test_mujoco_closed_loop.py and test_reproduce.py)."""
+    s = quick_reproduction[1]["complete_manipulation"]
     assert s["pushes"] == 3
     assert s["final_position_error_m"] < 0.02
     assert s["final_orientation_error_deg"] < 1.0
+    log = mujoco_manipulation_log
     for i in (1, 2):
-        rows = np.flatnonzero(np.isin(r.log["phase"], [f"back{i}", f"around{i}"]))
-        ox, oy = r.log["obj_x"][rows], r.log["obj_y"][rows]
+        rows = np.flatnonzero(np.isin(log["phase"], [f"back{i}", f"around{i}"]))
+        assert len(rows) > 10
+        ox, oy = log["obj_x"][rows], log["obj_y"][rows]
         assert np.hypot(ox - ox[0], oy - oy[0]).max() < 1e-3

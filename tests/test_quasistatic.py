@@ -661,6 +661,39 @@ def test_backing_away_leaves_the_box_exactly_still() -> None:
     assert still is not None and still[0] > 0.5
 
 
+@pytest.mark.parametrize("heading", [0.0, 2.2])
+def test_box_at_a_small_gap_stays_put_until_the_bumper_reaches_it(heading: float) -> None:
+    """A box 0.1 mm ahead of the bumper is not in contact: the robot closing half of that gap
+    leaves it exactly where it is (a contact tolerance of even 0.1 mm would push it); once the
+    bumper has crossed the gap the box moves by the robot's advance minus the gap."""
+    gap0 = 1e-4
+    c, s = math.cos(heading), math.sin(heading)
+    d = B + 0.15 + gap0
+    box = np.array([d * c, d * s, heading])
+    plant = make_plant()
+    m = plant.reset([0.0, 0.0, heading], box)
+    assert bumper_gap(m.robot_pose, m.object_pose, (0.3, 0.3), B, 2 * H)[0] == \
+        pytest.approx(gap0, abs=1e-15)
+    # From rest at 0.3 m/s² to 0.5 mm/s: the robot advances 0.1 s · 0.5 mm/s − (0.5 mm/s)²/0.6
+    # ≈ 0.0496 mm per period, half the gap.
+    for k in (1, 2):
+        m = plant.step((5e-4, 0.0))
+        assert np.array_equal(m.object_pose, box)
+        assert plant.contact.mode == "separated"
+        advance = float(np.hypot(*m.robot_pose[:2]))
+        assert advance == pytest.approx(k * 5e-5 - 5e-4**2 / 0.6, rel=1e-9)
+        assert advance < gap0
+        assert bumper_gap(m.robot_pose, m.object_pose, (0.3, 0.3), B, 2 * H)[0] == \
+            pytest.approx(gap0 - advance, abs=1e-12)
+    for _ in range(10):
+        m = plant.step((0.1, 0.0))
+    assert plant.contact.mode == "line-stick"
+    moved = float(np.hypot(*(m.object_pose[:2] - box[:2])))
+    assert moved == pytest.approx(float(np.hypot(*m.robot_pose[:2])) - gap0, abs=1e-12)
+    assert moved > 0.05
+    np.testing.assert_allclose(m.object_pose[2], heading, atol=1e-12)
+
+
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_slightly_rotated_box_turns_flush_then_moves_rigidly(side: float) -> None:
     plant = make_plant()

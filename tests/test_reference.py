@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from pushmpc.reference import PathReference, SpeedProfile
 from pushmpc.model.params import Segment
+from pushmpc.reference import PathReference, SpeedProfile
 
 D = 0.4
 

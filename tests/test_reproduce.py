@@ -1,17 +1,13 @@
 """``pushmpc reproduce --quick`` on MuJoCo: the paper's outcomes, as asserted numbers."""
 
-import json
-
 import pytest
 
-from pushmpc.cli import main
 
-
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro") / "out"
-    assert main(["reproduce", "--quick", "--plant", "mujoco", "--out", str(out)]) == 0
-    return out, json.loads((out / "results.json").read_text())
+@pytest.fixture()
+def quick(quick_reproduction):
+    """The session's one quick reproduction (tests/conftest.py), shared with the MuJoCo
+    manipulation checks of test_manipulation.py and test_mujoco_closed_loop.py."""
+    return quick_reproduction
 
 
 def test_constraint_reduces_slip_and_final_error(quick):
