@@ -1,15 +1,17 @@
-"""Per-module test selection for mutation testing (``make mutation``; README, "Mutation testing").
+"""Per-module test selection for mutation testing (``make mutation``; README, "Mutation testing"),
+and the session-wide MuJoCo results several test files share.
 
 mutmut runs, for each mutant, the tests that executed the mutated function during its stats
-run. Under mutation testing (``MUTANT_UNDER_TEST`` names a mutant) this hook narrows that set
-further to the test files mapped to the mutant's module in ``[tool.pushmpc.mutation.tests]`` of
-``pyproject.toml``: a module must be killed by its own tests, not by a closed loop that happens
-to run it, and a surviving mutant costs only its module's tests. Outside mutation testing the
-hook does nothing.
+run. Under mutation testing (``MUTANT_UNDER_TEST`` names a mutant) the hook below narrows that
+set to the tests mapped to the mutant's module in ``[tool.pushmpc.mutation.tests]`` of
+``pyproject.toml`` (test files as glob patterns, or single tests): a module must be killed by
+its own tests, not by a closed loop that happens to run it, and a surviving mutant costs only
+its module's tests. Outside mutation testing the hook does nothing.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import os
 import re
 import tomllib
@@ -38,8 +40,14 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                                 Path(__file__).resolve().parents[1] / "pyproject.toml")
     if files is None:
         return
-    keep = [it for it in items if it.nodeid.split("::", 1)[0] in files]
-    drop = [it for it in items if it.nodeid.split("::", 1)[0] not in files]
+    def mapped(nodeid: str) -> bool:
+        # an entry is a test file (a glob pattern) or one test in a file (all its parameters)
+        path = nodeid.split("::", 1)[0]
+        return any(fnmatch.fnmatch(path, f) or nodeid == f or nodeid.startswith(f + "[")
+                   for f in files)
+
+    keep = [it for it in items if mapped(it.nodeid)]
+    drop = [it for it in items if not mapped(it.nodeid)]
     if drop:
         config.hook.pytest_deselected(items=drop)
         items[:] = keep

@@ -102,10 +102,10 @@ def _task_log() -> dict[str, np.ndarray]:
     log = make_log(n, phase=phase)
     log["t"] = 10.0 + TS * np.arange(n)
     log["obj_x"] = np.array([0.0, 0.1, 0.2, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.4, 0.25])
-    log["obj_y"] = np.array([0.0, 0.0, 0.0, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4])
+    log["obj_y"] = np.array([0.0, 0.3, 0.0, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4])
     log["e_x"] = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     log["e_y"] = np.array([0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0])
-    log["gap"] = np.array([0.0, 0.0, 0.0, 0.0, 0.02, 0.05, 0.1, 0.08, 0.003, 0.001, 0.0, 0.0])
+    log["gap"] = np.array([0.0, 0.0, 0.0, 0.0, 0.02, 0.05, 0.1, 0.08, 0.003, 0.001, 0.002, 0.0])
     log["clearance"] = np.array([0.0] * 4 + [0.2, 0.15, 0.3] + [0.1, 0.05] + [0.0] * 3)
     log["rel_y"] = np.array([0.0, 0.01, -0.02, 0.0] + [0.0] * 5 + [0.1, 0.13, 0.09])
     return log
@@ -124,7 +124,7 @@ def test_phase_summaries_split_on_label_changes() -> None:
 def test_phase_moves_tracking_clearance_and_end_gap() -> None:
     ph = phase_summaries(_task_log(), TS)
     push1, back1, approach1, push12 = ph
-    assert push1.object_moved_m == pytest.approx(0.5)          # (0, 0) → (0.3, 0.4)
+    assert push1.object_moved_m == pytest.approx(0.5)          # from (0, 0): to (0.3, 0.4)
     assert back1.object_moved_m == 0.0
     assert push12.object_moved_m == pytest.approx(0.1)         # the largest, not the last (0.05)
     assert push1.max_tracking_error_m == pytest.approx(0.5)    # √(0.3² + 0.4²)
@@ -136,6 +136,13 @@ def test_phase_moves_tracking_clearance_and_end_gap() -> None:
     assert back1.end_gap_m == pytest.approx(0.08)
     # … the last phase at its own last row
     assert push12.end_gap_m == 0.0
+
+
+def test_a_one_row_first_phase_is_its_own_phase() -> None:
+    log = make_log(4, phase=["approach1", "push2", "push2", "push2"], gap=[0.01, 0.0, 0.0, 0.0])
+    ph = phase_summaries(log, TS)
+    assert [(p.name, p.steps) for p in ph] == [("approach1", 1), ("push2", 3)]
+    assert ph[0].end_gap_m == 0.0 and ph[0].t_start == ph[0].t_end == 0.0
 
 
 def test_phase_metrics_summarize_pushes_only() -> None:
