@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test lint bench mutation mutation-fresh clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,10 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 
 $(VENV)/.installed-test: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+$(VENV)/.installed-mutation: $(VENV)/.installed-test
+	$(BIN)/python -m pip install --quiet -e '.[mutation]'
 	touch $@
 
 $(VENV)/.installed-bench: $(VENV)/.installed
@@ -37,5 +41,18 @@ lint: $(VENV)/.installed-test
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py
 
+# Mutation testing (README, "Mutation testing"); not part of `make test`. mutmut keeps its
+# results in mutants/ and re-tests only what changed since the last run; mutation-fresh
+# starts from scratch (the figures in the README are from a fresh run).
+mutation: $(VENV)/.installed-mutation
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MUJOCO_GL=egl $(BIN)/mutmut run --max-children 2
+	$(BIN)/python tests/mutation_classes.py; classes=$$?; \
+	$(BIN)/python tests/mutation_report.py --markdown mutants/report.md; report=$$?; \
+	exit $$((classes || report))
+
+mutation-fresh:
+	rm -rf mutants
+	$(MAKE) mutation
+
 clean:
-	rm -rf $(VENV) runs build *.egg-info src/*.egg-info
+	rm -rf $(VENV) runs build *.egg-info src/*.egg-info mutants
