@@ -14,7 +14,9 @@ Usage: ``python tests/mutation_report.py [--min-score 90] [--markdown FILE]``.
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
+import re
 import sys
 import tomllib
 from collections import defaultdict
@@ -41,9 +43,18 @@ def load_equivalents(path: Path) -> list[dict[str, str]]:
     return tomllib.loads(path.read_text("utf-8")).get("equivalent", [])
 
 
-def matches(eq: dict[str, str], module: str, old: tuple[str, ...], new: tuple[str, ...]) -> bool:
-    return (eq["module"] == module and old == (eq["old"].strip(),)
-            and new == (eq["new"].strip(),))
+def matches(eq: dict, module: str, old: tuple[str, ...], new: tuple[str, ...]) -> bool:
+    """An entry names its module (a glob) and either the exact line before and after
+    (``old``, ``new``) or a class of mutations: a regex ``pattern`` in the old line and the
+    ``replacements`` (templates with its groups) that the mutant may have put there."""
+    if not fnmatch.fnmatch(module, eq["module"]) or len(old) != 1 or len(new) != 1:
+        return False
+    if "pattern" in eq:
+        if not re.search(eq["pattern"], old[0]):
+            return False
+        return any(re.sub(eq["pattern"], rep, old[0], count=1) == new[0]
+                   for rep in eq["replacements"])
+    return old[0] == eq["old"].strip() and new[0] == eq["new"].strip()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
                 if hit is not None:
                     used[hit] += 1
                     count["equivalent"] += 1
-                    equivalent_found.append((module, name, old, new, equivalents[hit]["reason"]))
+                    reason = " ".join(equivalents[hit]["reason"].split())
+                    equivalent_found.append((module, name, old, new, reason))
                 else:
                     count["survived" if code in SURVIVED else "no tests"] += 1
                     open_survivors.append((module, name, old, new))
@@ -115,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     if stale:
         out += ["", f"{len(stale)} documented equivalent(s) matched no surviving mutant "
                 "(the code changed, or the mutant is now killed):"]
-        out += [f"- {eq['module']}: `{eq['old']}` → `{eq['new']}`" for eq in stale]
+        out += [f"- {eq['module']}: `{eq.get('old', eq.get('pattern'))}` → "
+                f"`{eq.get('new', eq.get('replacements'))}`" for eq in stale]
     text = "\n".join(out) + "\n"
     print(text)
     if args.markdown:
