@@ -1,0 +1,70 @@
+"""The QP backends' contract beyond their solutions (which test_qp.py checks against the dense
+oracle): the tolerance and iteration limit reach the solver, a solver that did not converge
+hands back no solution, the solvers are silent, and an unknown name is refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pushmpc.control.settings import QP_SOLVERS
+from pushmpc.control.solvers import BACKENDS, make_backend
+from pushmpc.interfaces import Measurement, Status
+from test_controller import LINE, T_LINE, controller, displaced, path
+
+
+def one_step(solver: str, pushing: bool = True, **settings: object):
+    ctrl = controller(path(LINE), solver=solver, pushing_constraint=pushing, **settings)
+    robot, obj, cmd = displaced(ctrl.reference, T_LINE, np.array([0.02, 0.1, -0.05, 0.0, 0.0]),
+                                0.03)
+    ctrl.reset(*cmd)
+    return ctrl, ctrl.step(Measurement(T_LINE, robot, np.array(cmd), obj))
+
+
+def test_the_selectable_solvers_are_the_backends() -> None:
+    assert set(QP_SOLVERS) == set(BACKENDS)
+    for name, cls in BACKENDS.items():
+        assert cls.name == name
+
+
+@pytest.mark.parametrize("pushing", [True, False], ids=["push", "free"])
+@pytest.mark.parametrize("solver", QP_SOLVERS)
+def test_backends_are_silent(solver: str, pushing: bool, capfd: pytest.CaptureFixture) -> None:
+    one_step(solver, pushing)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+@pytest.mark.parametrize("solver", QP_SOLVERS)
+def test_the_iteration_limit_reaches_the_solver(solver: str) -> None:
+    ctrl, step = one_step(solver, max_iter=10, qp_tol=1e-10)
+    assert step.status is Status.FALLBACK_BRAKE        # no previous plan to fall back on
+    assert step.solver_status != "solved" and step.plan is None
+    assert 0 < step.iterations <= 10
+    sol = ctrl.backend.solve()
+    assert not sol.ok and sol.x is None
+
+
+@pytest.mark.parametrize("solver", QP_SOLVERS)
+def test_the_tolerance_reaches_the_solver(solver: str) -> None:
+    """A tight tolerance costs more iterations than a loose one and gives a more accurate
+    solution (measured against the tightest)."""
+    max_iter = 100000
+    runs = {tol: one_step(solver, qp_tol=tol, max_iter=max_iter)[1] for tol in (1e-3, 1e-9)}
+    assert all(s.status is Status.SOLVED for s in runs.values())
+    assert runs[1e-9].iterations > runs[1e-3].iterations
+    ref = runs[1e-9].plan.inputs
+    assert np.abs(runs[1e-3].plan.inputs - ref).max() > 1e-9
+
+
+def test_osqp_holds_rho_only_on_a_qp_with_l1_penalised_columns() -> None:
+    push, _ = one_step("osqp")
+    free, _ = one_step("osqp", pushing=False)
+    assert push.backend.lp_like and not free.backend.lp_like
+
+
+def test_an_unknown_solver_is_refused_naming_the_choices() -> None:
+    ctrl = controller(path(LINE))
+    with pytest.raises(ValueError, match=r"^unknown QP solver 'gurobi'; choose one of "
+                                         r"\['clarabel', 'osqp', 'piqp'\]$"):
+        make_backend("gurobi", ctrl.qp, 1e-6, 100)
