@@ -4,9 +4,9 @@ and the session-wide MuJoCo results several test files share.
 mutmut runs, for each mutant, the tests that executed the mutated function during its stats
 run. Under mutation testing (``MUTANT_UNDER_TEST`` names a mutant) the hook below narrows that
 set to the tests mapped to the mutant's module in ``[tool.pushmpc.mutation.tests]`` of
-``pyproject.toml`` (test files as glob patterns, or single tests): a module must be killed by
-its own tests, not by a closed loop that happens to run it, and a surviving mutant costs only
-its module's tests. Outside mutation testing the hook does nothing.
+``pyproject.toml`` (test files or test ids as glob patterns; "!" takes tests out again): a
+module must be killed by its own tests, not by a closed loop that happens to run it, and a
+surviving mutant costs only its module's tests. Outside mutation testing the hook does nothing.
 """
 
 from __future__ import annotations
@@ -40,11 +40,16 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                                 Path(__file__).resolve().parents[1] / "pyproject.toml")
     if files is None:
         return
+    def match(nodeid: str, entry: str) -> bool:
+        # a test file (a glob pattern), or a test in a file (a glob over its id, parameters
+        # included)
+        return (fnmatch.fnmatch(nodeid.split("::", 1)[0], entry) or fnmatch.fnmatch(nodeid, entry)
+                or fnmatch.fnmatch(nodeid, entry + "[[]*"))
+
     def mapped(nodeid: str) -> bool:
-        # an entry is a test file (a glob pattern) or one test in a file (all its parameters)
-        path = nodeid.split("::", 1)[0]
-        return any(fnmatch.fnmatch(path, f) or nodeid == f or nodeid.startswith(f + "[")
-                   for f in files)
+        # entries starting with "!" take tests out again
+        return (any(match(nodeid, f) for f in files if not f.startswith("!"))
+                and not any(match(nodeid, f[1:]) for f in files if f.startswith("!")))
 
     keep = [it for it in items if mapped(it.nodeid)]
     drop = [it for it in items if not mapped(it.nodeid)]
