@@ -76,11 +76,12 @@ def test_lateral_slip_is_the_largest_change_from_the_first_row(sign: float) -> N
 def test_contact_lost_counts_periods_with_a_gap_above_the_tolerance_or_no_overlap() -> None:
     tol = CONTACT_GAP_TOL
     assert tol == 0.005
-    gap = [0.0, tol, tol * 1.01, 0.0, 0.0, 0.0, 1.0]   # row 2 lost (gap), row 6 is the last row
-    overlap = [0.3, 0.3, 0.3, 0.0, -0.1, 0.3, 0.0]      # rows 3, 4 lost (no overlap)
-    s = summarize(make_log(7, gap=gap, overlap=overlap), TS)
-    # rows 2, 3, 4 each stand for one period; the last row ends the run and has no period
-    assert s["contact_lost_s"] == pytest.approx(3 * TS)
+    gap = [0.0, tol, tol * 1.01, 0.0, 0.0, 0.0, 0.1, 1.0]  # rows 2, 6 lost (gap)
+    overlap = [0.3, 0.3, 0.3, 0.0, -0.1, 0.3, 0.3, 0.0]      # rows 3, 4 lost (no overlap)
+    s = summarize(make_log(8, gap=gap, overlap=overlap), TS)
+    # rows 2, 3, 4, 6 each stand for one period; the last row ends the run and has no period
+    assert s["contact_lost_s"] == pytest.approx(4 * TS)
+    assert summarize(make_log(2, gap=[1.0, 1.0]), TS)["contact_lost_s"] == pytest.approx(TS)
     assert summarize(make_log(1, gap=[1.0]), TS)["contact_lost_s"] == 0.0
 
 

@@ -36,6 +36,14 @@ def test_backends_are_silent(solver: str, pushing: bool, capfd: pytest.CaptureFi
 
 
 @pytest.mark.parametrize("solver", QP_SOLVERS)
+def test_a_solved_step_reports_the_solver_status_solved(solver: str) -> None:
+    ctrl, step = one_step(solver)
+    assert step.status is Status.SOLVED and step.solver_status == "solved"
+    sol = ctrl.backend.solve()
+    assert sol.ok and sol.status == "solved" and sol.x is not None and sol.iterations > 0
+
+
+@pytest.mark.parametrize("solver", QP_SOLVERS)
 def test_the_iteration_limit_reaches_the_solver(solver: str) -> None:
     ctrl, step = one_step(solver, max_iter=10, qp_tol=1e-10)
     assert step.status is Status.FALLBACK_BRAKE        # no previous plan to fall back on

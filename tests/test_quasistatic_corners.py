@@ -41,24 +41,30 @@ from pushmpc.plants.quasistatic.modes import (
 )
 
 B, H = 0.25, 0.2            # bumper face x and half-width [m]
-L, W = 0.3, 0.2             # box length (along e1) and width: ha = 0.15, hc = 0.1
 PSIS = [-0.7, -0.3, -0.05, 0.05, 0.3, 0.7]
-LOCAL = 0.5 * np.array([[-L, -W], [L, -W], [L, W], [-L, W]])   # box_corners' order
+SIZES = [(0.3, 0.2), (0.2, 0.6)]  # (length along e1, width); the second much wider than long
 
 
-def placed(psi: float, k: int, q: tuple[float, float]) -> np.ndarray:
+def local(size: tuple[float, float]) -> np.ndarray:
+    L, W = size
+    return 0.5 * np.array([[-L, -W], [L, -W], [L, W], [-L, W]])   # box_corners' order
+
+
+def placed(psi: float, k: int, q: tuple[float, float], size=SIZES[0]) -> np.ndarray:
     """Centre (robot frame) of the box at angle psi whose corner k is at q."""
     c, s = math.cos(psi), math.sin(psi)
-    return np.asarray(q) - np.array([[c, -s], [s, c]]) @ LOCAL[k]
+    return np.asarray(q) - np.array([[c, -s], [s, c]]) @ local(size)[k]
 
 
-def expected_face_continuation(psi: float, k: int, q: tuple[float, float]
+def expected_face_continuation(psi: float, k: int, q: tuple[float, float], size
                                ) -> tuple[np.ndarray, bool, float]:
     """A corner reached the bumper end q: the bumper end continues on the box face through that
     corner that runs inward along the bumper (towards y = 0). Returns the normal (force on the
     box: into it, perpendicular to the face), whether that face is the rear face, and the
     corner's coordinate along the tangent t = (−n_y, n_x) from the box centre."""
-    centre = placed(psi, k, q)
+    L, W = size
+    LOCAL = local(size)
+    centre = placed(psi, k, q, size)
     corners = box_corners([centre[0], centre[1], psi], L, W)
     inward = -math.copysign(1.0, q[1])
     best = None
@@ -78,16 +84,18 @@ def expected_face_continuation(psi: float, k: int, q: tuple[float, float]
     return n, rear, float(t @ (np.asarray(q) - centre))
 
 
+@pytest.mark.parametrize("size", SIZES)
 @pytest.mark.parametrize("qy", [H, -H])
 @pytest.mark.parametrize("k", range(4))
 @pytest.mark.parametrize("psi", PSIS)
-def test_a_corner_at_a_bumper_end_continues_on_the_inward_face(psi: float, k: int,
-                                                               qy: float) -> None:
+def test_a_corner_at_a_bumper_end_continues_on_the_inward_face(psi: float, k: int, qy: float,
+                                                               size: tuple) -> None:
+    L, W = size
     q = (B, qy)
-    centre = placed(psi, k, q)
+    centre = placed(psi, k, q, size)
     cont = continuation(Event(False, *q), centre[0], centre[1], math.cos(psi), math.sin(psi))
     man = cont.manifold
-    n, rear, sigma = expected_face_continuation(psi, k, q)
+    n, rear, sigma = expected_face_continuation(psi, k, q, size)
     assert man[M_SEP] == 0.0 and man[M_NPTS] == 1
     assert (man[M_Q1X], man[M_Q1Y]) == q
     assert man[M_ON_FACE1] is True and man[M_ON_FACE2] is False    # a bumper end on a face
@@ -100,20 +108,22 @@ def test_a_corner_at_a_bumper_end_continues_on_the_inward_face(psi: float, k: in
                                                                  math.sin(psi)]) > 0.5 else L))
 
 
+@pytest.mark.parametrize("size", SIZES)
 @pytest.mark.parametrize("qy", [H, -H])
 @pytest.mark.parametrize("k", range(4))
 @pytest.mark.parametrize("psi", PSIS)
 def test_a_bumper_end_at_a_corner_continues_as_the_corner_on_the_bumper(psi: float, k: int,
-                                                                        qy: float) -> None:
+                                                                        qy: float,
+                                                                        size: tuple) -> None:
     q = (B, qy)
-    centre = placed(psi, k, q)
+    centre = placed(psi, k, q, size)
     cont = continuation(Event(True, *q), centre[0], centre[1], math.cos(psi), math.sin(psi))
     man = cont.manifold
     assert man[M_SEP] == 0.0 and man[M_NPTS] == 1
     assert (man[M_NX], man[M_NY]) == (1.0, 0.0)                 # the bumper face's normal
     assert (man[M_Q1X], man[M_Q1Y]) == q
     assert man[M_ON_FACE1] is False and man[M_ON_FACE2] is False  # a box corner on the bumper
-    assert man[M_REAR] is bool(LOCAL[k][0] < 0.0)                 # a corner of the rear face
+    assert man[M_REAR] is bool(local(size)[k][0] < 0.0)           # a corner of the rear face
     assert (man[M_Q2X], man[M_Q2Y]) == (0.0, 0.0)
     assert cont.sigma == qy
 

@@ -20,7 +20,7 @@ def configurations(seed: int, n: int):
     random boxes, with random robot twists."""
     rng = np.random.default_rng(seed)
     for trial in range(n):
-        mu = float(rng.choice([0.0, 0.15, 0.3, 0.6, 1.0]))
+        mu = float(rng.choice([0.0, 0.15, 0.3, 0.6, 1.0, 2.0, 3.0]))
         size = (float(rng.uniform(0.15, 0.6)), float(rng.uniform(0.15, 0.6)))
         obj = ObjectParams(size=size, mu_pusher=mu,
                            pressure="corners" if trial % 4 == 0 else "uniform")

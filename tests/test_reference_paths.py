@@ -4,6 +4,7 @@ smallest turning radius, the time offset and short paths whose ramps meet."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -64,7 +65,12 @@ def test_segments_chain_end_to_end() -> None:
 
 def test_smallest_turning_radius_of_the_robot_path() -> None:
     line = PathReference([Segment("line", length=1.0)], 0.2, 1.0, (0, 0, 0), d=D)
-    assert line.min_turn_radius() == math.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # infinite by definition, not by a division by zero
+        assert line.min_turn_radius() == math.inf
+    unit = PathReference([Segment("arc", radius=math.sqrt(1.0 + D**2), angle_deg=30.0)], 0.2,
+                         1.0, (0, 0, 0), d=D)
+    assert unit.min_turn_radius() == pytest.approx(1.0, rel=1e-14)
     segs = [Segment("arc", radius=2.0, angle_deg=20.0), Segment("arc", radius=1.2, angle_deg=-20.0),
             Segment("line", length=1.0)]
     ref = PathReference(segs, 0.2, 1.0, (0, 0, 0), d=D)
