@@ -66,9 +66,15 @@ def test_the_tolerance_reaches_the_solver(solver: str) -> None:
 
 
 def test_osqp_holds_rho_only_on_a_qp_with_l1_penalised_columns() -> None:
+    """LP-like: a column with no curvature but a linear cost (the pushing slacks). Unit
+    curvature entries (Q = 0.5) and columns with neither curvature nor cost (a zero weight)
+    are not."""
     push, _ = one_step("osqp")
-    free, _ = one_step("osqp", pushing=False)
-    assert push.backend.lp_like and not free.backend.lp_like
+    assert push.backend.lp_like
+    for Q in ((15.0, 20.0, 5.0, 1.0, 1.0), (0.5, 0.5, 0.5, 0.5, 0.5), (0.0, 20.0, 5.0, 1.0, 1.0)):
+        free, step = one_step("osqp", pushing=False, Q=Q)
+        assert not free.backend.lp_like, Q
+        assert step.status is Status.SOLVED
 
 
 def test_an_unknown_solver_is_refused_naming_the_choices() -> None:
