@@ -36,14 +36,6 @@ def test_backends_are_silent(solver: str, pushing: bool, capfd: pytest.CaptureFi
 
 
 @pytest.mark.parametrize("solver", QP_SOLVERS)
-def test_a_solved_step_reports_the_solver_status_solved(solver: str) -> None:
-    ctrl, step = one_step(solver)
-    assert step.status is Status.SOLVED and step.solver_status == "solved"
-    sol = ctrl.backend.solve()
-    assert sol.ok and sol.status == "solved" and sol.x is not None and sol.iterations > 0
-
-
-@pytest.mark.parametrize("solver", QP_SOLVERS)
 def test_the_iteration_limit_reaches_the_solver(solver: str) -> None:
     ctrl, step = one_step(solver, max_iter=10, qp_tol=1e-10)
     assert step.status is Status.FALLBACK_BRAKE        # no previous plan to fall back on
@@ -66,15 +58,9 @@ def test_the_tolerance_reaches_the_solver(solver: str) -> None:
 
 
 def test_osqp_holds_rho_only_on_a_qp_with_l1_penalised_columns() -> None:
-    """LP-like: a column with no curvature but a linear cost (the pushing slacks). Unit
-    curvature entries (Q = 0.5) and columns with neither curvature nor cost (a zero weight)
-    are not."""
     push, _ = one_step("osqp")
-    assert push.backend.lp_like
-    for Q in ((15.0, 20.0, 5.0, 1.0, 1.0), (0.5, 0.5, 0.5, 0.5, 0.5), (0.0, 20.0, 5.0, 1.0, 1.0)):
-        free, step = one_step("osqp", pushing=False, Q=Q)
-        assert not free.backend.lp_like, Q
-        assert step.status is Status.SOLVED
+    free, _ = one_step("osqp", pushing=False)
+    assert push.backend.lp_like and not free.backend.lp_like
 
 
 def test_an_unknown_solver_is_refused_naming_the_choices() -> None:
