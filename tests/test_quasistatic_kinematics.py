@@ -18,7 +18,8 @@ def test_wrap_to_the_half_open_interval(a: float, want: float) -> None:
     assert wrap(a) == pytest.approx(want, abs=1e-15)
 
 
-@pytest.mark.parametrize(("v", "w"), [(0.3, 0.8), (-0.2, 1.5), (0.25, -2.0), (0.0, 1.0)])
+@pytest.mark.parametrize(("v", "w"), [(0.3, 0.8), (-0.2, 1.5), (0.25, -2.0), (0.0, 1.0),
+                                    (0.3, 5.0)])  # the last: a half-angle of exactly 1 rad
 def test_arc_is_the_exact_unicycle_motion_about_its_turning_centre(v: float, w: float) -> None:
     x, y, th, t = 1.0, -2.0, 0.7, 0.4
     got = arc(x, y, th, v, w, t)

@@ -61,6 +61,7 @@ def test_every_field_of_the_contact_solution_is_physical() -> None:
             assert len(st.points) == len(st.forces) == 0
             np.testing.assert_array_equal(st.object_twist, 0.0)
             np.testing.assert_array_equal(st.wrench, 0.0)
+            assert st.slip == 0.0
             continue
         npts = 2 if st.mode.startswith("line") else 1
         assert len(st.points) == len(st.forces) == len(st.normals) == npts
@@ -101,3 +102,10 @@ def test_every_field_of_the_contact_solution_is_physical() -> None:
             assert l1t * l2n == pytest.approx(l2t * l1n, abs=1e-9 * plant.limit_surface.f_max ** 2)
     assert modes == {"separated", "line-stick", "line-slide+", "line-slide-", "point-stick",
                      "point-slide+", "point-slide-"}
+
+
+def test_a_box_at_a_gap_has_no_contact_candidates() -> None:
+    plant = QuasiStaticPlant(RobotParams(), ObjectParams(), TS)
+    plant.reset([0, 0, 0], [B + 0.15 + 0.01, 0.02, 0.0])
+    st = plant.instantaneous(0.2, 0.3)
+    assert st.mode == "separated" and st.candidates.shape == (0, 2) and st.slip == 0.0

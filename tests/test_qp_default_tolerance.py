@@ -1,0 +1,26 @@
+"""At the default QP tolerance (1e-6) the default backend, PIQP, still agrees with the exact QP
+(the dense oracle) on the whole planned input sequence to 5e-5 (measured: ≤ 4e-6 here; with
+its relative duality gap held only to the tolerance it drifts to 1e-4–2e-4, and Clarabel at
+its default gap tolerances is 6e-5–8e-5 off)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pushmpc.interfaces import Measurement, Status
+from qp_oracle import oracle_step
+from test_controller import LINE, T_LINE, V_NOM, controller, displaced, path
+
+
+@pytest.mark.parametrize("e0", [[0.02, 0.08, -0.05, 0.01, 0.0], [0.05, -0.1, 0.1, 0.02, 0.05]])
+def test_piqps_plan_at_the_default_tolerance_is_the_exact_qps(e0: list) -> None:
+    ctrl = controller(path(LINE))
+    assert ctrl.settings.qp_tol == 1e-6
+    robot, obj, cmd = displaced(ctrl.reference, T_LINE, np.array(e0), 0.04)
+    ctrl.reset(*cmd)
+    meas = Measurement(T_LINE, robot, np.array(cmd), obj)
+    oracle = oracle_step(ctrl, meas, V_NOM)
+    step = ctrl.step(meas)
+    assert step.status is Status.SOLVED
+    np.testing.assert_allclose(step.plan.inputs, oracle.inputs, atol=5e-5, rtol=0)
