@@ -4,7 +4,7 @@ Reads ``mutants/**/*.py.meta`` (mutmut's verdicts) and ``tests/mutation_equivale
 surviving mutants that are equivalent to the original, each with its reason, recognised by the
 lines it changes, so the list survives renumbering). Prints one table row per module:
 
-    score = detected / (mutants − equivalent),  detected = killed + timed out
+    score = detected / (mutants − equivalent),  detected = killed + timed out or crashed
 
 and every surviving mutant that is not documented as equivalent, with its diff. Exits 1 when a
 module scores below ``--min-score`` (default 90 %) or a mutant was not checked.
@@ -24,7 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 KILLED = {1, 3}
-TIMEOUT = {36, 24, -24, 152, 255, -9}
+TIMEOUT = {36, 24, -24, 152, 255, -9, -11}  # timed out or crashed (SIGKILL, SIGSEGV)
 SURVIVED = {0}
 NO_TESTS = {5, 33}
 
