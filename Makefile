@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test test-long lint bench clean ros-deps ros-test
+.PHONY: reproduce test test-long lint bench mutation mutation-fresh clean ros-deps ros-test
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,10 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 
 $(VENV)/.installed-test: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+$(VENV)/.installed-mutation: $(VENV)/.installed-test
+	$(BIN)/python -m pip install --quiet -e '.[mutation]'
 	touch $@
 
 $(VENV)/.installed-bench: $(VENV)/.installed
@@ -67,5 +71,18 @@ ros-test: $(ROS_VENV)/.installed
 	  { echo "ros-test: rospy is missing; install it with: make ros-deps"; exit 1; }
 	OPENBLAS_NUM_THREADS=1 $(ROS_VENV)/bin/python -m pytest -q -m ros tests/test_ros.py
 
+# Mutation testing (README, "Mutation testing"); not part of `make test`. mutmut keeps its
+# results in mutants/ and re-tests only what changed since the last run; mutation-fresh
+# starts from scratch (the figures in the README are from a fresh run).
+mutation: $(VENV)/.installed-mutation
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MUJOCO_GL=egl $(BIN)/mutmut run --max-children 2
+	$(BIN)/python tests/mutation_classes.py; classes=$$?; \
+	$(BIN)/python tests/mutation_report.py --markdown mutants/report.md; report=$$?; \
+	exit $$((classes || report))
+
+mutation-fresh:
+	rm -rf mutants
+	$(MAKE) mutation
+
 clean:
-	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info
+	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info mutants
