@@ -20,11 +20,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from pushmpc.geometry import box_corners
 from pushmpc.model.params import RobotParams
 from pushmpc.planning.errors import PlanningError, _unit, _wrap
-from pushmpc.planning.footprint import bounding_radius, footprint_clearance
+from pushmpc.planning.footprint import bounding_radius, robot_footprint
 from pushmpc.planning.pushes import face_geometry
 from pushmpc.planning.robot_reference import RobotLeg, RobotPathReference, RobotSegment
 
@@ -69,17 +71,37 @@ class Repositioning:
     """Absolute time at which the approach reference reaches the nominal contact [s]."""
     min_clearance: float = field(default=math.nan)
     """Smallest footprint–box clearance along the around legs (nominal) [m]."""
+    next_face: str = ""
+    """Face the approach ends at."""
+    workspace_clearance: float = field(default=math.inf)
+    """Smallest distance of the robot's swept footprint to the room's walls and obstacles up to
+    the nominal contact (inf when not checked against a room) [m]."""
+
+    @property
+    def direction(self) -> int:
+        """Way around the object: +1 counter-clockwise, −1 clockwise, 0 no sweep."""
+        return 0 if self.sweep == 0.0 else (1 if self.sweep > 0.0 else -1)
+
+    @property
+    def duration(self) -> float:
+        """Time from the start of the manoeuvre to the nominal contact [s]."""
+        return self.contact_time - self.reference.t0
 
 
 def plan_repositioning(robot_pose: ArrayLike, object_pose: ArrayLike,
                        size: tuple[float, float], next_face: str, robot: RobotParams,
                        settings: RepositionSettings | None = None,
-                       t0: float = 0.0) -> Repositioning:
+                       t0: float = 0.0, direction: int = 0) -> Repositioning:
     """Back, around and approach legs from the robot's pose to the next face (module docstring).
 
     ``robot_pose`` and ``object_pose`` are measured poses; ``next_face`` the face of the next
-    push. The approach ends ``overshoot`` beyond the face-centred contact pose.
+    push. The approach ends ``overshoot`` beyond the face-centred contact pose. ``direction``
+    is the way around the object: ``+1`` counter-clockwise, ``−1`` clockwise, ``0`` the shorter
+    one. A robot already farther than ``r_c`` from the object (a re-approach after the contact
+    was lost) first turns towards the object's centre and drives to the circle.
     """
+    if direction not in (-1, 0, 1):
+        raise PlanningError(f"direction: must be -1, 0 or +1, got {direction}")
     st = settings or RepositionSettings()
     r = np.asarray(robot_pose, dtype=float).reshape(3)
     o = np.asarray(object_pose, dtype=float).reshape(3)
@@ -90,24 +112,35 @@ def plan_repositioning(robot_pose: ArrayLike, object_pose: ArrayLike,
     u = _unit(r[2])
     w = r[:2] - o[:2]
     q = -float(u @ w)
-    disc = q * q - float(w @ w) + rc * rc
-    if disc < 0.0:
-        raise PlanningError("robot is not in front of the object: cannot back away from it")
-    back = -q + math.sqrt(disc)
+    dist = float(np.hypot(*w))
     legs: list[RobotLeg] = []
     pos = r[:2].copy()
     th = float(r[2])
-    if back > 1e-4:
-        legs.append(RobotLeg((RobotSegment("line", length=back),), st.speed, st.ramp_time,
-                             reverse=True, label="back"))
-        pos = pos - back * u
+    around: list[tuple[RobotSegment, float, float]] = []
+    if dist < rc:
+        # Inside the circle: reversing along the heading always leaves it.
+        back = -q + math.sqrt(max(q * q - float(w @ w) + rc * rc, 0.0))
+        if back > 1e-4:
+            legs.append(RobotLeg((RobotSegment("line", length=back),), st.speed, st.ramp_time,
+                                 reverse=True, label="back"))
+            pos = pos - back * u
+    elif dist > rc + 1e-4:
+        # Outside: face the object's centre and drive to the circle.
+        face_in = math.atan2(-w[1], -w[0])
+        turn0 = _wrap(face_in - th)
+        if abs(turn0) > 1e-6:
+            around.append((RobotSegment("turn", angle=turn0), st.turn_rate, st.ramp_time))
+        around.append((RobotSegment("line", length=dist - rc), st.speed, st.ramp_time))
+        pos = o[:2] + rc * w / dist
+        th = face_in
     # Around: polar angles of the robot about the object's centre.
     g0 = math.atan2(pos[1] - o[1], pos[0] - o[0])
     g1 = phi_next + math.pi
     sweep = _wrap(g1 - g0)
     if abs(sweep) < 1e-6:
         sweep = 0.0
-    around: list[tuple[RobotSegment, float, float]] = []
+    elif direction != 0 and math.copysign(1.0, sweep) != direction:
+        sweep += direction * 2.0 * math.pi
     if sweep != 0.0:
         sg = 1.0 if sweep > 0 else -1.0
         tangent = g0 + sg * 0.5 * math.pi
@@ -139,8 +172,21 @@ def plan_repositioning(robot_pose: ArrayLike, object_pose: ArrayLike,
     t_around = next((t for lab, t, _ in ref.leg_times() if lab == "around"), ta)
     tc = np.linspace(t_around, ta, 400)
     xc, _ = ref.robot(tc)
-    clear = min(footprint_clearance(p, o, size, robot) for p in xc[:, :3])
+    clear = _box_clearance(xc[:, :3], o, size, robot)
     if clear < 0.5 * st.clearance:
         raise PlanningError(f"repositioning passes {clear:.3f} m from the object "
                             f"(< {0.5 * st.clearance:.3f} m)")
-    return Repositioning(ref, rc, sweep, o.copy(), phi_next, contact_time, clear)
+    return Repositioning(ref, rc, sweep, o.copy(), phi_next, contact_time, clear,
+                         next_face=next_face)
+
+
+def _box_clearance(robot_poses: NDArray[np.float64], object_pose: NDArray[np.float64],
+                   size: tuple[float, float], robot: RobotParams) -> float:
+    """Smallest distance between the robot's footprint at the poses (n, 3) and the box."""
+    fp = robot_footprint(robot)
+    c, s = np.cos(robot_poses[:, 2])[:, None], np.sin(robot_poses[:, 2])[:, None]
+    xs = robot_poses[:, 0:1] + c * fp[None, :, 0] - s * fp[None, :, 1]
+    ys = robot_poses[:, 1:2] + s * fp[None, :, 0] + c * fp[None, :, 1]
+    polys = shapely.polygons(np.stack([xs, ys], axis=-1))
+    box = shapely.Polygon(box_corners(object_pose, size[0], size[1]))
+    return float(np.min(shapely.distance(polys, box)))
