@@ -17,6 +17,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from pushmpc._schema import param as _f
 from pushmpc.control.settings import MPCSettings
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
+from pushmpc.planning.workspace import Workspace, WorkspaceError
 from pushmpc.plants.settings import MujocoSettings
 
 __all__ = [
@@ -28,6 +29,7 @@ __all__ = [
     "ScenarioError",
     "Segment",
     "TaskSpec",
+    "Workspace",
     "check_scenario",
     "load_scenario",
     "scenario_from_dict",
@@ -80,6 +82,9 @@ class Scenario:
     task: TaskSpec = field(default_factory=TaskSpec)
     controller: MPCSettings = field(default_factory=MPCSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    workspace: Workspace = field(default_factory=Workspace)
+    """The room of a goal task (``[workspace]``: bounds, obstacles, clearance); the default
+    is an unbounded empty floor."""
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
@@ -139,6 +144,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         if name in _SECTIONS and cls is Scenario:
             kwargs[name] = _build(_SECTIONS[name], value, full)
             continue
+        if name == "workspace" and cls is Scenario:
+            kwargs[name] = _build_workspace(value)
+            continue
         if name == "segments":
             if not isinstance(value, list) or not value:
                 raise ScenarioError(f"{full}: expected a non-empty list of [[task.segments]]")
@@ -172,6 +180,72 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
     return cls(**kwargs)
 
 
+def _build_workspace(data: Any) -> Workspace:
+    """``[workspace]``: ``bounds = [xmin, ymin, xmax, ymax]``, ``clearance``, and
+    ``[[workspace.obstacles]]`` tables with ``polygon = [[x, y], …]`` (simple polygons)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"workspace: expected a table, got {data!r}")
+    allowed = ("bounds", "clearance", "obstacles")
+    for key in data:
+        if key not in allowed:
+            raise ScenarioError(f"workspace.{key}: unknown key; allowed: {', '.join(allowed)}")
+    bounds = None
+    if "bounds" in data:
+        b = data["bounds"]
+        if not isinstance(b, list) or len(b) != 4:
+            raise ScenarioError(f"workspace.bounds: expected [xmin, ymin, xmax, ymax], got {b!r}")
+        meta = {"lo": -1e4, "hi": 1e4}
+        bounds = tuple(_check_number(f"workspace.bounds[{i}]", v, float, meta)
+                       for i, v in enumerate(b))
+    clearance = 0.05
+    if "clearance" in data:
+        clearance = float(_check_number("workspace.clearance", data["clearance"], float,
+                                        {"lo": 0.0, "hi": 1.0}))
+    obstacles = []
+    raw = data.get("obstacles", [])
+    if not isinstance(raw, list):
+        raise ScenarioError("workspace.obstacles: expected [[workspace.obstacles]] tables")
+    for i, ob in enumerate(raw):
+        where = f"workspace.obstacles[{i}]"
+        if not isinstance(ob, dict) or set(ob) != {"polygon"}:
+            raise ScenarioError(f"{where}: expected a table with only 'polygon = [[x, y], ...]'")
+        poly = ob["polygon"]
+        if not isinstance(poly, list) or len(poly) < 3 or not all(
+                isinstance(p, list) and len(p) == 2 for p in poly):
+            raise ScenarioError(f"{where}.polygon: expected at least three [x, y] vertices")
+        obstacles.append(tuple(
+            (float(_check_number(f"{where}.polygon[{j}][0]", p[0], float,
+                                 {"lo": -1e4, "hi": 1e4})),
+             float(_check_number(f"{where}.polygon[{j}][1]", p[1], float,
+                                 {"lo": -1e4, "hi": 1e4})))
+            for j, p in enumerate(poly)))
+    try:
+        return Workspace(bounds=bounds, obstacles=tuple(obstacles),  # type: ignore[arg-type]
+                         clearance=clearance)
+    except WorkspaceError as exc:
+        raise ScenarioError(f"workspace.{exc}") from None
+
+
+def _check_pose_in_workspace(sc: Scenario, name: str, pose: tuple[float, float, float]) -> None:
+    """The package's footprint at ``pose`` inside the bounds and clear of every obstacle."""
+    import numpy as np
+
+    from pushmpc.geometry import box_corners
+
+    ws = sc.workspace
+    corners = box_corners(pose, sc.object.size[0], sc.object.size[1])[None]
+    where = f"{name}: the package at {list(pose)}"
+    if ws.bounds is not None and ws.wall_distance(corners)[0] < ws.clearance - 1e-12:
+        raise ScenarioError(f"{where} is not inside workspace.bounds {list(ws.bounds)} with "
+                            f"workspace.clearance = {ws.clearance} m")
+    for i, poly in enumerate(ws.obstacles):
+        d = Workspace(obstacles=(poly,)).obstacle_distance(corners)[0]
+        if d < ws.clearance - 1e-12:
+            raise ScenarioError(f"{where} is {float(np.round(d, 4))} m from "
+                                f"workspace.obstacles[{i}], closer than workspace.clearance = "
+                                f"{ws.clearance} m")
+
+
 def check_scenario(sc: Scenario) -> None:
     """Checks across fields (raises :class:`ScenarioError` naming the field); run on load, and
     again after command-line overrides."""
@@ -194,6 +268,12 @@ def check_scenario(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}.angle_deg: must be non-zero")
     if sc.object.size[1] <= 0 or sc.object.size[0] <= 0:
         raise ScenarioError("object.size: both sides must be > 0")
+    if sc.workspace.bounded or sc.workspace.obstacles:
+        if sc.task.goal is None:
+            raise ScenarioError("workspace: a room applies to goal tasks (task.goal); a path "
+                                "task follows its segments as given")
+        _check_pose_in_workspace(sc, "task.start", sc.task.start)
+        _check_pose_in_workspace(sc, "task.goal", sc.task.goal)
     if sc.plant == "mujoco":
         ratio = sc.controller.Ts / sc.mujoco.timestep
         if round(ratio) < 1 or abs(round(ratio) - ratio) > 1e-6 * ratio:

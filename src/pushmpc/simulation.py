@@ -53,6 +53,7 @@ __all__ = [
     "path_reference",
     "push_dict",
     "simulate",
+    "executed_clearance",
     "task_summary",
 ]
 
@@ -137,7 +138,7 @@ def make_task(sc: Scenario, settings: ManipulationSettings | None = None) -> Man
         raise ScenarioError("task.goal: this scenario is a path task; use make_controller(sc)")
     return ManipulationTask(sc.robot, sc.object, sc.controller, sc.task.start, sc.task.goal,
                             speed=sc.task.speed, ramp_time=sc.task.ramp_time,
-                            settings=settings)
+                            settings=settings, workspace=sc.workspace)
 
 
 def make_policy(sc: Scenario) -> LTVMPC | ManipulationTask:
@@ -273,16 +274,54 @@ def task_summary(task: ManipulationTask, log: dict[str, NDArray[Any]],
     pushes as executed and per-phase metrics."""
     final = np.array([log["obj_x"][-1], log["obj_y"][-1], log["obj_theta"][-1]], dtype=float)
     goal = task.goal
+    plan = task.task_plan
+    robot_xy = np.stack([log["robot_x"], log["robot_y"]], axis=1)
+    obj_xy = np.stack([log["obj_x"], log["obj_y"]], axis=1)
+    clear = executed_clearance(task, log)
     return {
         "start": task.start.tolist(), "goal": goal.tolist(),
         "final_object_pose": final.tolist(),
         "final_position_error_m": float(np.hypot(*(final[:2] - goal[:2]))),
         "final_orientation_error_deg": float(np.degrees(abs(wrap_angle(final[2] - goal[2])))),
         "pushes": len(task.executed), "duration_s": float(log["t"][-1]),
+        "planned_pushes": len(plan.pushes), "plan_mode": plan.mode,
+        "plan_stage": plan.stats.get("stage", plan.mode),
+        "planning_time_s": plan.stats.get("planning_time_s"),
+        "planned_duration_s": plan.duration, "executed_duration_s": float(log["t"][-1]),
+        "planned_object_path_m": plan.object_path_length,
+        "executed_object_path_m": float(np.hypot(*np.diff(obj_xy, axis=0).T).sum()),
+        "executed_robot_path_m": float(np.hypot(*np.diff(robot_xy, axis=0).T).sum()),
+        "planned_min_clearance_m": _finite(plan.min_clearance),
+        "min_clearance_m": _finite(min(clear.values())),
+        "min_clearance_robot_m": _finite(clear["robot"]),
+        "min_clearance_package_m": _finite(clear["package"]),
+        "replans": task.count("replan"), "replan_fallbacks": task.count("fallback"),
+        "recoveries": task.recoveries, "corrections": task.count("correction"),
+        "events": list(task.events), "workspace": task.workspace.as_dict(),
         "plan": [push_dict(p) for p in task.plan],
         "executed": [push_dict(p) for p in task.executed],
         "phases": [p.as_dict() for p in phase_summaries(log, Ts)],
     }
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def executed_clearance(task: ManipulationTask, log: dict[str, NDArray[Any]]) -> dict[str, float]:
+    """Smallest distance [m] of the robot's (body and bumper) and the package's footprints to
+    the room's walls and obstacles over the logged trajectory (inf without a room; 0 or less:
+    a collision)."""
+    from pushmpc.planning.footprint import robot_footprint
+    from pushmpc.planning.sweeps import box_local, rect_corners
+
+    ws = task.workspace
+    if not (ws.bounded or ws.obstacles):
+        return {"robot": math.inf, "package": math.inf}
+    rp = np.stack([log["robot_x"], log["robot_y"], log["robot_theta"]], axis=1)
+    op = np.stack([log["obj_x"], log["obj_y"], log["obj_theta"]], axis=1)
+    return {"robot": float(ws.distance(rect_corners(rp, robot_footprint(task.robot))).min()),
+            "package": float(ws.distance(rect_corners(op, box_local(task.size))).min())}
 
 
 def push_dict(p: PushAction) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from pushmpc.geometry import box_corners
 from pushmpc.model.params import RobotParams
 
-__all__ = ["plot_lateral", "plot_paths"]
+__all__ = ["plot_lateral", "plot_manipulation", "plot_paths"]
 
 ROBOT_C, OBJECT_C, REF_C = "tab:blue", "tab:red", "goldenrod"
 
@@ -78,10 +78,55 @@ def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
     _finish(fig, ax, path, "t [s]", "object y in Σ_r [m]", title)
 
 
+def _draw_room(ax: Any, workspace: Any) -> list[Any]:
+    """Walls (black) and obstacles (grey, their clearance dashed); legend handles."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Rectangle
+
+    handles: list[Any] = []
+    if workspace is None:
+        return handles
+    if workspace.bounds is not None:
+        x0, y0, x1, y1 = workspace.bounds
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="black", lw=1.6,
+                               zorder=2))
+        c = workspace.clearance
+        if c > 0:
+            ax.add_patch(Rectangle((x0 + c, y0 + c), x1 - x0 - 2 * c, y1 - y0 - 2 * c,
+                                   fill=False, ec="black", lw=0.5, ls=":", zorder=2))
+        handles.append(Line2D([], [], color="black", lw=1.6, label="room (clearance dotted)"))
+    for poly in workspace.obstacles:
+        ax.add_patch(Polygon(np.asarray(poly), closed=True, fc="0.6", ec="0.25", lw=1.0,
+                             zorder=2))
+    if workspace.obstacles:
+        handles.append(Polygon(np.zeros((3, 2)), fc="0.6", ec="0.25", label="obstacle"))
+    return handles
+
+
+def _draw_plan(ax: Any, plan: Any) -> list[Any]:
+    """The planned object-centre (dashed) and robot-axle (dotted) path of each push."""
+    from matplotlib.lines import Line2D
+
+    from pushmpc.planning.dubins import path_poses
+    from pushmpc.planning.sweeps import push_robot_pieces
+
+    cmap = plt.get_cmap("tab10")
+    for k, p in enumerate(plan.pushes):
+        q = path_poses(p.robot_start(), push_robot_pieces(p), 0.02)
+        ox, oy = q[:, 0] + p.d * np.cos(q[:, 2]), q[:, 1] + p.d * np.sin(q[:, 2])
+        col = cmap(k % 10)
+        ax.plot(ox, oy, color=col, ls="--", lw=1.0, alpha=0.9, zorder=1.5)
+        ax.plot(q[:, 0], q[:, 1], color=col, ls=":", lw=0.9, alpha=0.9, zorder=1.5)
+        ax.annotate(f"P{k + 1} {p.face}", (ox[len(ox) // 2], oy[len(oy) // 2]), fontsize=7,
+                    color=col, textcoords="offset points", xytext=(4, -10))
+    return [Line2D([], [], color="0.3", ls="--", lw=1.0, label="planned object path (per push)"),
+            Line2D([], [], color="0.3", ls=":", lw=0.9, label="planned robot path (per push)")]
+
+
 def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, float],
                       goal: ArrayLike, *, start: ArrayLike | None = None,
                       robot_size: tuple[float, float] | None = None,
-                      title: str = "") -> None:
+                      title: str = "", workspace: Any = None, plan: Any = None) -> None:
     """The complete manipulation task in the plane [m] (paper's Fig. "manip").
 
     ``log`` is the log of a goal task (:func:`pushmpc.simulate`; it needs the ``phase``
@@ -89,7 +134,9 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
     yellow), the repositioning manoeuvres dashed (back grey, around purple, approach green).
     Outlines: the object at the start (black), at every push start (red) and at the end (red,
     filled), the goal (green, dashed, with a star and a heading arrow), the robot at every push
-    start (blue).
+    start (blue). ``workspace`` (a :class:`~pushmpc.planning.Workspace`) draws the room and its
+    obstacles, ``plan`` (a :class:`~pushmpc.planning.TaskPlan`) the planned object and robot
+    paths of each push, numbered.
     """
     import itertools
 
@@ -147,6 +194,9 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
           for k, (c, ls) in styles.items()],
         Line2D([], [], color="tab:green", marker="*", ls="--", lw=1.4, label="goal"),
     ]
+    handles += _draw_room(ax, workspace)
+    if plan is not None:
+        handles += _draw_plan(ax, plan)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

@@ -62,7 +62,8 @@ def write_run(result: SimulationResult, out: Path, extra: dict[str, Any] | None 
     body = (sc.robot.body_length, sc.robot.body_width)
     if task is not None:
         plot_manipulation(result.log, out / "paths.png", sc.object.size, task.goal,
-                          start=task.start, robot_size=body,
+                          start=task.start, robot_size=body, workspace=task.workspace,
+                          plan=task.task_plan,
                           title=f"{sc.name}: final error {s['final_position_error_m'] * 1e3:.1f} "
                                 f"mm, {s['final_orientation_error_deg']:.2f}°")
     else:

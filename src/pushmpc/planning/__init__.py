@@ -17,7 +17,16 @@ never a scenario file. Its modules:
 - :mod:`~pushmpc.planning.repositioning`: the back / around / approach manoeuvre between two
   pushes (:func:`plan_repositioning`);
 - :mod:`~pushmpc.planning.footprint`: the robot's footprint and its clearance from the box;
-- :mod:`~pushmpc.planning.errors`: :class:`PlanningError`.
+- :mod:`~pushmpc.planning.errors`: :class:`PlanningError`;
+- :mod:`~pushmpc.planning.workspace`: the room (:class:`Workspace`: bounds, obstacles,
+  clearance) and swept-footprint checks; :mod:`~pushmpc.planning.sweeps` the footprints a push
+  or a manoeuvre sweeps;
+- :mod:`~pushmpc.planning.planner`: goal-directed planning on any face among obstacles
+  (:class:`PushPlanner`, :class:`TaskPlan`, :class:`SearchSettings`), with
+  :mod:`~pushmpc.planning.dubins` (vectorised Dubins paths), :mod:`~pushmpc.planning.faces`,
+  :mod:`~pushmpc.planning.extent` (exact swept bounding boxes), :mod:`~pushmpc.planning.search`,
+  :mod:`~pushmpc.planning.triple` and :mod:`~pushmpc.planning.repo_oracle`;
+- :mod:`~pushmpc.planning.task`: the executive :class:`ManipulationTask`.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ from pushmpc.planning.pushes import (
 )
 from pushmpc.planning.repositioning import Repositioning, RepositionSettings, plan_repositioning
 from pushmpc.planning.robot_reference import RobotLeg, RobotPathReference, RobotSegment
+from pushmpc.planning.workspace import Workspace, WorkspaceError
 
 __all__ = [
     "FACES",
@@ -54,6 +64,8 @@ __all__ = [
     "RobotLeg",
     "RobotPathReference",
     "RobotSegment",
+    "Workspace",
+    "WorkspaceError",
     "bounding_radius",
     "compose_push",
     "compose_pushes",
@@ -66,11 +78,14 @@ __all__ = [
     "robot_footprint",
 ]
 
+from pushmpc.planning.planner import PushPlanner, SearchSettings, TaskPlan
 from pushmpc.planning.task import (
     ContactError,
+    ContactLostError,
     ManipulationSettings,
     ManipulationTask,
     TaskTimeoutError,
 )
 
-__all__ += ["ContactError", "ManipulationSettings", "ManipulationTask", "TaskTimeoutError"]
+__all__ += ["ContactError", "ContactLostError", "ManipulationSettings", "ManipulationTask",
+            "PushPlanner", "SearchSettings", "TaskPlan", "TaskTimeoutError"]

@@ -94,8 +94,10 @@ class SearchSettings:
     """Grid spacing of the roadmap of three-or-more-push plans [m]."""
     roadmap_headings: int = 8
     """Headings of the roadmap poses."""
-    max_pushes: int = 5
+    max_pushes: int = 6
     """Most pushes in a plan."""
+    max_expansions: int = 600
+    """Most states expanded by the many-push search (:mod:`pushmpc.planning.astar`)."""
     max_checks: int = 400
     """Most candidate verifications (pushes and repositionings swept against the room)."""
     roadmap_iterations: int = 60
@@ -269,6 +271,13 @@ class PushPlanner:
         if c < w.clearance - 1e-9:
             return None
         return replace(rp, workspace_clearance=c)
+
+    def fallback_repositioning(self, robot_pose: ArrayLike, object_pose: ArrayLike,
+                               face: str, direction: int, t0: float) -> Repositioning:
+        """The manoeuvre to ``face`` going ``direction``, not checked against the room (the
+        executive's last resort, logged as such)."""
+        return plan_repositioning(robot_pose, object_pose, self.size, face, self.robot,
+                                  self.reposition, t0=t0, direction=direction)
 
     # ------------------------------------------------------------------ plans
     def assemble(self, pushes: list[PushAction], repos: list[Repositioning | None],

@@ -244,14 +244,22 @@ class PlannerSettings:
 
 
 #: Relative weights of the straights' deviations from their nominal lengths; "free" straights
-#: have a negligible weight and absorb what the goal requires.
-_FREE, _SOFT, _FIRM = 1e-10, 1.0, 10.0
+#: have a small weight and absorb what the goal requires. (The ratio, 1e5, keeps the KKT system
+#: of :func:`_solve_lengths` well conditioned; 1e-10 made it fail on round-off.)
+_FREE, _SOFT, _FIRM = 1e-4, 1.0, 10.0
 
 
 def _solve_lengths(A: NDArray[np.float64], b: NDArray[np.float64], nom: NDArray[np.float64],
                    w: NDArray[np.float64], lb: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """min Σ w (L − nom)² s.t. A L = b, L ≥ lb, by enumerating the active bounds (n ≤ 6)."""
+    """min Σ w (L − nom)² s.t. A L = b, L ≥ lb, by enumerating the active bounds (n ≤ 6).
+
+    Each active set is solved through its KKT system (least squares, so a rank-deficient set
+    is not an error), then projected onto ``A L = b`` exactly by the least-norm correction of
+    its free lengths; a candidate is accepted with tolerances relative to the problem's scale.
+    """
     n = len(nom)
+    scale = 1.0 + float(np.abs(b).max(initial=0.0)) + float(np.abs(nom).max(initial=0.0))
+    tol = 1e-9 * scale
     best: tuple[float, NDArray[np.float64]] | None = None
     for k in range(n + 1):
         for fixed in itertools.combinations(range(n), k):
@@ -261,13 +269,13 @@ def _solve_lengths(A: NDArray[np.float64], b: NDArray[np.float64], nom: NDArray[
             L = nom.copy()
             L[list(fixed)] = lb[list(fixed)]
             Af = A[:, free]
-            Wi = np.diag(1.0 / w[free])
-            r = b - A @ L
-            M = Af @ Wi @ Af.T
-            if abs(np.linalg.det(M)) < 1e-12 * max(1.0, np.abs(M).max()) ** 2:
-                continue
-            L[free] = L[free] + Wi @ Af.T @ np.linalg.solve(M, r)
-            if np.any(L < lb - 1e-12) or np.abs(A @ L - b).max() > 1e-9:
+            m = Af.shape[0]
+            K = np.block([[np.diag(w[free]), Af.T], [Af, np.zeros((m, m))]])
+            rhs = np.concatenate([np.zeros(len(free)), b - A @ L])
+            sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
+            L[free] = L[free] + sol[:len(free)]
+            L[free] = L[free] + np.linalg.pinv(Af) @ (b - A @ L)
+            if np.any(L < lb - tol) or np.abs(A @ L - b).max() > tol:
                 continue
             cost = float((w * (L - nom) ** 2).sum())
             if best is None or cost < best[0] - 1e-15:
@@ -360,7 +368,7 @@ def plan_pushes(start: ArrayLike, goal: ArrayLike, size: tuple[float, float],
     lengths.update(zip(keys, (float(v) for v in sol), strict=True))
     pushes = build(lengths)
     end = compose_pushes(pushes)
-    if np.hypot(*(end[:2] - g[:2])) > 1e-9 or abs(_wrap(end[2] - g[2])) > 1e-9:
+    if np.hypot(*(end[:2] - g[:2])) > 1e-7 or abs(_wrap(end[2] - g[2])) > 1e-9:
         raise PlanningError("internal: the composed plan misses the goal")  # pragma: no cover
     return pushes
 

@@ -260,10 +260,19 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
             found = _branch_and_bound(heap, verify, ver, ver.checks + st.max_checks)
             if found is not None and (best is None or found.duration < best.duration - 1e-9):
                 best, stage = found, "three pushes"
+    # 4. many short pushes
+    lower4 = min(r0min.values()) + 3 * pl.min_repo_time() + _push_lower_bound(pl, s, g, 4)
+    if st.max_pushes >= 4 and (best is None or lower4 < best.duration - 1e-9):
+        from pushmpc.planning.astar import astar_search
+
+        found = astar_search(pl, s, g, ws, ver, r0, start_ok, goal_ok,
+                             math.inf if best is None else best.duration, st.max_expansions)
+        if found is not None and (best is None or found.duration < best.duration - 1e-9):
+            best, stage = found, "many pushes"
     if best is None:
         raise PlanningError(
             f"no plan from {tuple(np.round(s, 3))} to {tuple(np.round(g, 3))} within the search "
-            f"limits (up to {min(st.max_pushes, 3)} pushes, {ver.checks} candidate checks)")
+            f"limits (up to {st.max_pushes} pushes, {ver.checks} candidate checks)")
     if st.refine and len(best.pushes) >= 2 and best.mode == "auto":
         best = refine_plan(pl, best, s, g, ws, robot_pose, current_face)
     best.stats.update({"checks": ver.checks, "stage": stage})
