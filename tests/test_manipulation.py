@@ -1,4 +1,6 @@
-"""The multi-push task executive in closed loop on the quasi-static plant (and MuJoCo).
+"""The multi-push task executive in closed loop on the quasi-static plant (and MuJoCo), with
+the paper's three-push template ("paper mode"; the searched plans are tested in
+``test_goal_tasks.py``).
 
 Targets: object within 0.02 m and 1.0° of the goal (the paper reports 0.04 m and 1.8°).
 The planner itself is tested in ``test_planning.py``.
@@ -21,11 +23,13 @@ from pushmpc.planning import (
     ManipulationSettings,
     ManipulationTask,
     RepositionSettings,
+    SearchSettings,
     TaskTimeoutError,
 )
 from pushmpc.simulation import SimulationResult, make_plant, make_task, simulate
 
 SIZE = (0.3, 0.3)
+PAPER = ManipulationSettings(search=SearchSettings(mode="paper"))
 
 
 def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -36,7 +40,8 @@ def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 @pytest.fixture(scope="module")
 def quasistatic_run() -> SimulationResult:
-    return simulate(manipulation_scenario())
+    sc = manipulation_scenario()
+    return simulate(sc, policy=make_task(sc, settings=PAPER))
 
 
 def test_closed_loop_reaches_goal(quasistatic_run: SimulationResult) -> None:
@@ -107,10 +112,10 @@ def test_repositioning_does_not_touch_the_object(quasistatic_run: SimulationResu
 
 def test_manual_loop_equals_simulate_for_a_goal_task(quasistatic_run: SimulationResult) -> None:
     sc = manipulation_scenario()
-    task = make_task(sc)
+    task = make_task(sc, settings=PAPER)
     log = quasistatic_run.log
     with make_plant(sc) as plant:
-        meas = plant.reset()
+        meas = plant.reset(task.robot_start, task.start)
         for k in range(len(log["t"])):
             step = task.step(meas)
             assert step.phase == log["phase"][k]
@@ -136,7 +141,7 @@ def test_task_starts_touching_the_first_face() -> None:
 def test_contact_timeout_raises() -> None:
     """An approach that stops 5 cm short of the face never makes contact: a clear error."""
     sc = manipulation_scenario()
-    st = ManipulationSettings(reposition=RepositionSettings(overshoot=-0.05), contact_timeout=1.0)
+    st = replace(PAPER, reposition=RepositionSettings(overshoot=-0.05), contact_timeout=1.0)
     task = make_task(sc, settings=st)
     with pytest.raises(ContactError, match="no contact with the left face"):
         simulate(sc, policy=task)
@@ -152,7 +157,8 @@ def test_task_timeout_raises() -> None:
 def test_task_is_independent_of_the_scenario_layer() -> None:
     """The executive takes parameters, not a scenario (a ROS node builds it the same way)."""
     sc = manipulation_scenario()
-    task = ManipulationTask(sc.robot, sc.object, sc.controller, PAPER_START, PAPER_GOAL)
+    task = ManipulationTask(sc.robot, sc.object, sc.controller, PAPER_START, PAPER_GOAL,
+                            settings=PAPER)
     assert len(task.plan) == 3 and task.phase == "push1"
 
 
@@ -167,7 +173,8 @@ def test_plot_manipulation(quasistatic_run: SimulationResult, tmp_path: Path) ->
 def test_closed_loop_mujoco() -> None:
     """The same task on the MuJoCo plant."""
     pytest.importorskip("mujoco")
-    r = simulate(replace(manipulation_scenario(), plant="mujoco"))
+    sc = replace(manipulation_scenario(), plant="mujoco")
+    r = simulate(sc, policy=make_task(sc, settings=PAPER))
     s = r.summary
     assert s["pushes"] == 3
     assert s["final_position_error_m"] < 0.02

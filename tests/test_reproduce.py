@@ -30,10 +30,10 @@ def test_constraint_reduces_slip_and_final_error(quick):
         assert r["final_position_error_m"] <= 0.005
 
 
-def test_complete_task_reaches_the_goal_in_three_pushes(quick):
+def test_complete_task_reaches_the_goal_with_the_planners_plan(quick):
     _, res = quick
     m = res["complete_manipulation"]
-    assert m["pushes"] == 3
+    assert m["pushes"] == m["planned_pushes"] >= 2
     assert m["final_position_error_m"] <= 0.02
     assert m["final_orientation_error_deg"] <= 1.0
     assert m["object_feedback"]["final_position_error_m"] <= 0.02

@@ -246,7 +246,10 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
                         label=f"{sc.name} ({sc.plant})")
     t0 = time.perf_counter()
     try:
-        meas = plant.reset()
+        if isinstance(policy, ManipulationTask):  # the task's own start (its plan's first face)
+            meas = plant.reset(policy.robot_start, policy.start)
+        else:
+            meas = plant.reset()
         for k in range(n):
             step = policy.step(meas)
             logger.record(meas, step)
