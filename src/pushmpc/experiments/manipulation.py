@@ -1,9 +1,13 @@
-"""The paper's complete manipulation experiment: (0, 0, 0) → (1.65, 0.15, π) in three pushes.
+"""The paper's complete manipulation experiment: (0, 0, 0) → (1.65, 0.15, π).
 
 The task itself is :class:`pushmpc.planning.ManipulationTask` (plan, push, back off, go around,
 approach until contact is measured, push …), run by the single closed-loop driver
 :func:`pushmpc.simulate`; this module only sets up the paper's instance and writes its figure,
-log and animation for ``pushmpc reproduce``.
+log and animation for ``pushmpc reproduce``. The pushes are planned by
+:class:`~pushmpc.planning.PushPlanner`, which has the paper's three-push template among its
+candidates and keeps it only if nothing faster is found ("paper mode",
+``SearchSettings(mode="paper")``, runs the template alone). The same task is also run inside a
+4 × 3 m room, :data:`PAPER_ROOM`, too small for the template.
 """
 
 from __future__ import annotations
@@ -15,15 +19,20 @@ from typing import Any
 
 from pushmpc.experiments.io import write_log_csv
 from pushmpc.planning.task import ManipulationSettings
+from pushmpc.planning.workspace import Workspace
 from pushmpc.progress import Progress
 from pushmpc.scenario import Scenario, TaskSpec
 from pushmpc.simulation import SimulationResult, make_plant, simulate
 
-__all__ = ["PAPER_GOAL", "PAPER_START", "manipulation_scenario", "reproduce_manipulation"]
+__all__ = ["PAPER_GOAL", "PAPER_ROOM", "PAPER_START", "manipulation_scenario",
+           "reproduce_manipulation"]
 
 #: The paper's task: object start and goal poses (x, y, θ) [m, m, rad].
 PAPER_START = (0.0, 0.0, 0.0)
 PAPER_GOAL = (1.65, 0.15, math.pi)
+#: A 4 × 3 m room around the paper's task, ``[xmin, ymin, xmax, ymax]`` [m] (the template's
+#: plan needs 5.0 × 3.2 m).
+PAPER_ROOM = (-1.0, -1.5, 3.0, 1.5)
 
 
 def manipulation_scenario(**changes: Any) -> Scenario:
@@ -36,10 +45,11 @@ def manipulation_scenario(**changes: Any) -> Scenario:
 def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
                            bar: Progress | None = None) -> dict[str, Any]:
     """The paper's complete manipulation experiment, as :mod:`pushmpc.experiments.reproduce`
-    calls it: runs the task on ``plant`` with the paper's method, writes ``manipulation.png``,
-    ``logs/manipulation.csv`` and (MuJoCo, not ``quick``) the animation ``manipulation.mp4``
-    into ``out``; then runs it once more with our object feedback. Returns the run's summary
-    with the parameters used and the extension's errors."""
+    calls it: runs the task on ``plant`` with the paper's method (the planner's plan), writes
+    ``manipulation.png``, ``logs/manipulation.csv`` and (MuJoCo, not ``quick``) the animation
+    ``manipulation.mp4`` into ``out``; unless ``quick``, runs it inside :data:`PAPER_ROOM`;
+    then runs it once more with our object feedback. Returns the run's summary with the
+    template's nominal time, the room run, the parameters used and the extension's errors."""
     from pushmpc.viz import plot_manipulation
 
     sc = manipulation_scenario(plant=plant)
@@ -63,18 +73,27 @@ def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
     task = res.task
     assert task is not None
     plot_manipulation(res.log, out / "manipulation.png", sc.object.size, task.goal,
-                      start=task.start,
+                      start=task.start, plan=task.task_plan,
                       title=f"Complete manipulation ({plant}): final error "
                             f"{s['final_position_error_m'] * 1e3:.1f} mm, "
                             f"{s['final_orientation_error_deg']:.2f}°")
     if bar is not None:
         bar.advance("complete_manipulation")
+    template = task.planner.template_plan(task.start, task.goal, task.workspace)
+    if not quick:
+        room = _room_run(out, plant)
+        if bar is not None:
+            bar.advance("complete_manipulation_room")
     sc_fb = replace(sc, controller=replace(sc.controller, object_feedback=True))
     fb = simulate(sc_fb)
     write_log_csv(fb.log, logs / "manipulation_object_feedback.csv")
     if bar is not None:
         bar.advance("complete_manipulation_object_feedback")
     summary = dict(s)
+    summary["template_duration_s"] = None if isinstance(template, str) else template.duration
+    summary["template_pushes"] = None if isinstance(template, str) else len(template.pushes)
+    if not quick:
+        summary["room"] = room
     summary["video"] = video_name
     summary["object_feedback"] = {
         "final_position_error_m": fb.summary["final_position_error_m"],
@@ -83,3 +102,27 @@ def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
     summary["parameters"] = {"scenario": asdict(sc), "settings": asdict(st),
                              "start": list(PAPER_START), "goal": list(PAPER_GOAL)}
     return summary
+
+
+def _room_run(out: Path, plant: str) -> dict[str, Any]:
+    """The paper's task inside :data:`PAPER_ROOM`: its summary's headline figures; writes
+    ``manipulation_room.png`` and ``logs/manipulation_room.csv``."""
+    from pushmpc.viz import plot_manipulation
+
+    sc = manipulation_scenario(plant=plant, name="manipulation-room",
+                               workspace=Workspace(bounds=PAPER_ROOM))
+    res = simulate(sc)
+    task = res.task
+    assert task is not None
+    s = res.summary
+    write_log_csv(res.log, out / "logs" / "manipulation_room.csv")
+    plot_manipulation(res.log, out / "manipulation_room.png", sc.object.size, task.goal,
+                      start=task.start, workspace=task.workspace, plan=task.task_plan,
+                      title=f"Complete manipulation in a 4 × 3 m room ({plant}): "
+                            f"{s['final_position_error_m'] * 1e3:.1f} mm, "
+                            f"{s['final_orientation_error_deg']:.2f}°")
+    keys = ("final_position_error_m", "final_orientation_error_deg", "pushes",
+            "planned_pushes", "duration_s", "planned_duration_s", "min_clearance_m",
+            "replans", "replan_fallbacks", "recoveries", "planning_time_s")
+    return {"bounds": list(PAPER_ROOM), **{k: s[k] for k in keys},
+            "faces": [p.face for p in task.executed]}

@@ -160,6 +160,14 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
                  f"{'yes' if manip['final_position_error_m'] <= 0.02 else '**no**'} |")
         L.append(f"| complete task ≤ 1.0° | {manip['final_orientation_error_deg']:.2f}° | "
                  f"{'yes' if manip['final_orientation_error_deg'] <= 1.0 else '**no**'} |")
+        room = manip.get("room")
+        if room:
+            met = (room["final_position_error_m"] <= 0.01
+                   and room["final_orientation_error_deg"] <= 1.0)
+            L.append(f"| complete task in a 4 × 3 m room ≤ 0.01 m, ≤ 1.0° | "
+                     f"{_fmt(room['final_position_error_m'])} m, "
+                     f"{room['final_orientation_error_deg']:.2f}° ({room['pushes']} pushes) | "
+                     f"{'yes' if met else '**no**'} |")
     pairs = [(w, o) for w in with_ for o in without if o["phi"] == w["phi"]]
     rf = sorted(fin(o) / max(fin(w), 1e-12) for w, o in pairs)
     rs = sorted(o["max_lateral_slip_m"] / max(w["max_lateral_slip_m"], 1e-12) for w, o in pairs)
@@ -220,11 +228,25 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
             radius_text = "straight" if radius is None else f"{radius:.3f}"
             L.append(f"| {i} | {p['face']} | {segs} | {radius_text} |")
         L.append("")
-        L.append("The pushes loop out and back because the sticking limit bounds the robot's "
-                 "turning radius from below (p_x / μ_pusher = 1.33 m here): turning the package "
-                 "by π on such radii moves it far from a goal only 1.65 m away, so the plan "
-                 "turns it in two 90° arcs whose displacements cancel. The paper does not give "
-                 "its friction, so its (more compact) paths are not reproducible exactly.\n")
+        tmpl = manip.get("template_duration_s")
+        tmpl_text = (f"the paper's three-push template would take {tmpl:.1f} s"
+                     if tmpl is not None else "the paper's three-push template does not fit")
+        L.append(f"The plan was chosen by the planner ({manip.get('plan_stage', '')}), "
+                 f"{manip['planned_pushes']} pushes in {manip['planned_duration_s']:.1f} s "
+                 f"nominal, {_fmt(manip['planned_object_path_m'], 2)} m of object path; "
+                 f"{tmpl_text}. The sticking limit bounds the robot's turning radius from "
+                 "below (p_x / μ_pusher = 1.33 m here, planned at 75 % of the curvature), so "
+                 "turning the package by π takes long arcs; the paper does not give its "
+                 "friction, so its (more compact) paths are not reproducible exactly.\n")
+        room = manip.get("room")
+        if room:
+            L.append("![complete manipulation in a 4 × 3 m room](manipulation_room.png)\n")
+            L.append(f"Inside the 4 × 3 m room {room['bounds']} the same task takes "
+                     f"{room['pushes']} pushes ({', '.join(room['faces'])}), "
+                     f"{room['duration_s']:.1f} s (planned {room['planned_duration_s']:.1f} s), "
+                     f"ends {_fmt(room['final_position_error_m'])} m and "
+                     f"{room['final_orientation_error_deg']:.2f}° from the goal, and keeps "
+                     f"{_fmt(room['min_clearance_m'], 3)} m from the walls.\n")
         for note in manip.get("notes", []):
             L.append(f"- {note}")
         L.append("")
@@ -263,7 +285,7 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
     """Run everything, write ``report.md`` and ``results.json`` into ``out``; print a summary."""
     t0 = time.perf_counter()
     n_line = 3 * len(QUICK_PHIS if quick else PAPER_PHIS)
-    bar = Progress(n_line + 2, "reproduce", unit="runs")
+    bar = Progress(n_line + (2 if quick else 3), "reproduce", unit="runs")
     try:
         rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
         manip = reproduce_manipulation(out, plant, quick, bar)

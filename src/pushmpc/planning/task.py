@@ -358,10 +358,17 @@ class ManipulationTask:
         dirs += [d for d in (1, -1) if d not in dirs]
         ws = self.planner._relaxed(np.asarray(meas.object_pose, float), meas.robot_pose, None)
         rp = None
-        for d in dirs:
-            rp = self.planner.check_repositioning(meas.robot_pose, meas.object_pose, nxt.face,
-                                                  d, ws, t0=meas.t)
+        for room in (ws, replace(ws, clearance=0.5 * ws.clearance)):
+            for d in dirs:
+                rp = self.planner.check_repositioning(meas.robot_pose, meas.object_pose,
+                                                      nxt.face, d, room, t0=meas.t)
+                if rp is not None:
+                    break
             if rp is not None:
+                if room is not ws:
+                    self._log(meas.t, "reduced_clearance", f"the manoeuvre to the {nxt.face} "
+                              f"face keeps {rp.workspace_clearance * 1e3:.0f} mm from the room, "
+                              f"less than the {ws.clearance * 1e3:.0f} mm planned")
                 break
         if rp is None:
             try:
