@@ -146,7 +146,7 @@ def run_task(args: tuple[int, np.ndarray, np.ndarray, Workspace, str, bool]) -> 
     except TaskFailed as exc:
         out.update(planned=False, reason=str(exc))
         return out
-    except Exception:  # noqa: BLE001 - a traceback is a benchmark failure
+    except Exception:  # a traceback is a benchmark failure
         out.update(planned=False, traceback=traceback.format_exc())
         return out
     plan = task.task_plan
@@ -165,7 +165,7 @@ def run_task(args: tuple[int, np.ndarray, np.ndarray, Workspace, str, bool]) -> 
     except TaskFailed as exc:
         out.update(executed=False, reason=str(exc))
         return out
-    except Exception:  # noqa: BLE001
+    except Exception:  # a traceback is a benchmark failure
         out.update(executed=False, traceback=traceback.format_exc())
         return out
     sm = res.summary
@@ -191,7 +191,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     good = [r for r in ok_ex if r["final_position_error_m"] <= 0.01
             and r["final_orientation_error_deg"] <= 1.0]
     coll = [r for r in ok_ex if min(r["clearance"].values()) <= 0.0]
-    tb = [r for r in rows if "traceback" in r]
+    tb = [r for r in rows if "traceback" in r or "internal" in str(r.get("reason", ""))]
     q_lb = [r["object_path_m"] / r["lower_bound_m"] for r in planned if r["lower_bound_m"] > 0]
     q_d = [r["object_path_m"] / r["single_dubins_m"] for r in planned
            if r.get("single_dubins_m")]

@@ -345,8 +345,8 @@ def test_lost_package_is_re_approached_and_the_task_finishes() -> None:
 def test_task_failures_are_task_failed() -> None:
     obj = ObjectParams()
     with pytest.raises(TaskFailed):
-        from pushmpc.planning import ManipulationTask
         from pushmpc.control.settings import MPCSettings
+        from pushmpc.planning import ManipulationTask
 
         ManipulationTask(ROBOT, obj, MPCSettings(), (0, 0, 0), (9.0, 0, 0),
                          workspace=Workspace(bounds=(-1, -1, 1, 1)))

@@ -150,7 +150,7 @@ def test_contact_timeout_raises() -> None:
 def test_task_timeout_raises() -> None:
     sc = manipulation_scenario()
     task = make_task(sc, settings=ManipulationSettings(max_duration=5.0))
-    with pytest.raises(TaskTimeoutError, match="max_duration = 5.0 s"):
+    with pytest.raises(TaskTimeoutError, match=r"max_duration = 5\.0 s"):
         simulate(sc, policy=task)
 
 

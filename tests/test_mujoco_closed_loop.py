@@ -25,5 +25,5 @@ def test_every_shipped_scenario_runs_on_mujoco(path):
     s = simulate(sc).summary
     assert s["qp_failures"] == 0
     assert s["final_position_error_m"] < 0.02
-    if sc.task.goal is not None:
-        assert s["pushes"] == 3
+    if sc.task.goal is not None:  # the planner's plan, executed push for push
+        assert s["pushes"] == s["planned_pushes"] >= 2

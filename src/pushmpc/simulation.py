@@ -45,6 +45,7 @@ __all__ = [
     "LOG_COLUMNS",
     "RunLogger",
     "SimulationResult",
+    "executed_clearance",
     "initial_poses",
     "make_controller",
     "make_plant",
@@ -53,7 +54,6 @@ __all__ = [
     "path_reference",
     "push_dict",
     "simulate",
-    "executed_clearance",
     "task_summary",
 ]
 
@@ -234,6 +234,10 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
     if policy is None:
         policy = make_policy(sc)
     own = plant is None
+    if plant is None and isinstance(policy, ManipulationTask):  # at the task's own start
+        options = {"settings": sc.mujoco} if sc.plant == "mujoco" else {}
+        plant = create_plant(sc.plant, sc.robot, sc.object, sc.controller.Ts,
+                             robot_pose=policy.robot_start, object_pose=policy.start, **options)
     if plant is None:
         plant = make_plant(sc)
     Ts = sc.controller.Ts

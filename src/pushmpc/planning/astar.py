@@ -131,10 +131,11 @@ def astar_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64]
                 action_end = _end_pose(kin, pose, int(words[i]), pieces[i])
                 if not bool(pl.box_clear(action_end[None], ws)[0]):
                     continue
-                L = float(pieces[i].sum() * kin.radius)
-                g_new = cost + switch + float(pl.push_time(L))
-                cell = (int(round(action_end[0] / cell_xy)), int(round(action_end[1] / cell_xy)),
-                        int(round(action_end[2] / cell_th)) % (2 * st.headings), h)
+                length = float(pieces[i].sum() * kin.radius)
+                g_new = cost + switch + float(pl.push_time(length))
+                cell = (round(float(action_end[0]) / cell_xy),
+                        round(float(action_end[1]) / cell_xy),
+                        round(float(action_end[2]) / cell_th) % (2 * st.headings), h)
                 if seen.get(cell, math.inf) <= g_new:
                     continue
                 seen[cell] = g_new

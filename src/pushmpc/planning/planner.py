@@ -317,10 +317,11 @@ class PushPlanner:
                 plan = self._paper_plan(s, g, ws, robot_pose, current_face)
             else:
                 plan = plan_search(self, s, g, ws, robot_pose, current_face)
-        except (ValueError, ArithmeticError) as exc:
-            if isinstance(exc, PlanningError):
-                raise
-            raise PlanningError(f"internal planner error: {type(exc).__name__}: {exc}") from exc
+        except PlanningError:
+            raise
+        except Exception as exc:  # the contract: a PlanningError with one line, never another
+            msg = " ".join(str(exc).split())
+            raise PlanningError(f"internal planner error: {type(exc).__name__}: {msg}") from exc
         plan.stats["planning_time_s"] = time.perf_counter() - t0
         return plan
 
@@ -367,10 +368,11 @@ class PushPlanner:
                 elif current_face is not None:
                     out[f, direction] = self.repo_time(current_face, f, direction)
                 else:
+                    assert robot_pose is not None
                     try:
                         out[f, direction] = plan_repositioning(
                             robot_pose, start, self.size, f, self.robot, self.reposition,
-                            direction=direction).duration  # type: ignore[arg-type]
+                            direction=direction).duration
                     except PlanningError:
                         out[f, direction] = math.inf
         return out
@@ -424,7 +426,7 @@ class PushPlanner:
             if c is None:
                 return f"push {k + 1} on the {p.face} face hits a wall or an obstacle"
             clears.append(c)
-            dirs = (directions[k],) if directions and directions[k] else (1, -1)
+            dirs: tuple[int, ...] = (directions[k],) if directions and directions[k] else (1, -1)
             if k == 0:
                 prev_face = current_face
                 if (robot_pose is None and current_face is None) or current_face == p.face:

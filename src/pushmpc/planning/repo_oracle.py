@@ -42,25 +42,26 @@ def _pieces(robot: RobotParams, size: tuple[float, float], settings: RepositionS
     reach = bounding_radius(robot)
     rc = 0.5 * math.hypot(*size) + reach + settings.clearance
     pieces: list[NDArray[np.float64]] = []
-    index: dict[tuple[str, ...] | tuple[str, int] | tuple[str, int, int], int] = {}
+    index: dict[tuple[str, str, int], int] = {}  # (piece kind, face, direction or 0)
     gamma = {f: FACES[f] + math.pi for f in FACE_LIST}
     for f in FACE_LIST:
         _, d, _ = face_geometry(f, size, robot.bumper_offset)
         u = np.array([math.cos(gamma[f]), math.sin(gamma[f])])
         s = np.linspace(d, rc, max(2, math.ceil((rc - d) / delta) + 1))
         poses = np.stack([s * u[0], s * u[1], np.full_like(s, FACES[f])], axis=1)
-        index[("ray", f)] = len(pieces)
+        index["ray", f, 0] = len(pieces)
         pieces.append(rect_corners(poses, fp))
         for dr in DIRS:
             n = max(2, math.ceil(0.5 * math.pi * reach / delta) + 1)
-            h = FACES[f] - dr * np.linspace(0.0, 0.5 * math.pi, n)
-            poses = np.stack([np.full(n, rc * u[0]), np.full(n, rc * u[1]), h], axis=1)
-            index[("turn", f, dr)] = len(pieces)
+            hs = FACES[f] - dr * np.linspace(0.0, 0.5 * math.pi, n)
+            poses = np.stack([np.full(n, rc * u[0]), np.full(n, rc * u[1]), hs], axis=1)
+            index["turn", f, dr] = len(pieces)
             pieces.append(rect_corners(poses, fp))
             n = max(2, math.ceil(0.5 * math.pi * (rc + reach) / delta) + 1)
-            g = gamma[f] + dr * np.linspace(0.0, 0.5 * math.pi, n)
-            poses = np.stack([rc * np.cos(g), rc * np.sin(g), g + dr * 0.5 * math.pi], axis=1)
-            index[("quarter", f, dr)] = len(pieces)
+            ang = gamma[f] + dr * np.linspace(0.0, 0.5 * math.pi, n)
+            poses = np.stack([rc * np.cos(ang), rc * np.sin(ang), ang + dr * 0.5 * math.pi],
+                             axis=1)
+            index["quarter", f, dr] = len(pieces)
             pieces.append(rect_corners(poses, fp))
     # counter-clockwise order of the faces' polar angles
     order = sorted(FACE_LIST, key=lambda f: gamma[f] % (2.0 * math.pi))
@@ -70,12 +71,12 @@ def _pieces(robot: RobotParams, size: tuple[float, float], settings: RepositionS
             if f == g:
                 continue
             for dr in DIRS:
-                ids = [index[("ray", f)], index[("turn", f, dr)]]
+                ids = [index["ray", f, 0], index["turn", f, dr]]
                 k = order.index(f)
                 while order[k] != g:
-                    ids.append(index[("quarter", order[k], dr)])
+                    ids.append(index["quarter", order[k], dr])
                     k = (k + dr) % len(order)
-                ids += [index[("turn", g, dr)], index[("ray", g)]]
+                ids += [index["turn", g, dr], index["ray", g, 0]]
                 combos[f, g, dr] = tuple(ids)
     return pieces, combos
 

@@ -47,7 +47,7 @@ def _axis(lo: float, hi: float, h: float) -> NDArray[np.float64]:
         return np.zeros(0)
     n = math.floor((hi - lo) / h + 1e-9)
     off = 0.5 * ((hi - lo) - n * h)
-    return lo + off + h * np.arange(n + 1)
+    return np.asarray(lo + off + h * np.arange(n + 1), dtype=np.float64)
 
 
 def _headings(n: int, extra: tuple[float, ...]) -> NDArray[np.float64]:
@@ -250,12 +250,12 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
             heap = [] if best is None else [(best.duration, next(counter), "verified", best)]
             D, WC, PC, WV, PV = tr["poses"], tr["WC"], tr["PC"], tr["WV"], tr["PV"]
             for row in tr["table"]:
-                n, f, m, gf, h, wm = (int(v) for v in row[1:7])
+                n, fi, m, gi, hi, wm = (int(v) for v in row[1:7])
                 ki, kj = ("t", n), ("t", m)
                 heap.append((float(row[0]), next(counter), "legs", [
-                    (FACE_LIST[f], ("s",), s, WC[n, f], PC[n, f, WC[n, f]], ki, D[n]),
-                    (FACE_LIST[h], ki, D[n], wm, row[7:10], kj, D[m]),
-                    (FACE_LIST[gf], kj, D[m], WV[m, gf], PV[m, gf, WV[m, gf]], ("g",), g)]))
+                    (FACE_LIST[fi], ("s",), s, WC[n, fi], PC[n, fi, WC[n, fi]], ki, D[n]),
+                    (FACE_LIST[hi], ki, D[n], wm, row[7:10], kj, D[m]),
+                    (FACE_LIST[gi], kj, D[m], WV[m, gi], PV[m, gi, WV[m, gi]], ("g",), g)]))
             heapq.heapify(heap)
             found = _branch_and_bound(heap, verify, ver, ver.checks + st.max_checks)
             if found is not None and (best is None or found.duration < best.duration - 1e-9):
@@ -307,8 +307,11 @@ def _verify_legs(pl: PushPlanner, ver: Verifier, legs: list[tuple[Any, ...]],
     if any(ver.ws.box_wall_distance(b) < ver.ws.clearance - 1e-9 for b in boxes):
         return None
     for (face, _k0, p0, w, P, _k1, p1, _), item, box in zip(legs, items, boxes, strict=True):
-        got = ver.push(item[0], lambda face=face, p0=p0, w=w, P=P, p1=p1: _action(
-            pl, face, p0, int(w), P, p1), box)
+        def make(face: str = face, p0: Any = p0, w: Any = w, P: Any = P,
+                 p1: Any = p1) -> PushAction | None:
+            return _action(pl, face, p0, int(w), P, p1)
+
+        got = ver.push(item[0], make, box)
         if got is None:
             return None
         pushes.append(got[0])
@@ -317,7 +320,7 @@ def _verify_legs(pl: PushPlanner, ver: Verifier, legs: list[tuple[Any, ...]],
     rep0 = ver.first_repo(f0, _first_dirs(r0, f0))
     if rep0 is False:
         return None
-    repos: list[Repositioning | None] = [rep0 or None]
+    repos: list[Repositioning | None] = [rep0 if isinstance(rep0, Repositioning) else None]
     for (fa, *_), (fb, kb, pb, *_rest) in itertools.pairwise(legs):
         fits = ver.manoeuvres(kb, pb)
         mid = None
@@ -412,10 +415,10 @@ def _pair_candidates(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.floa
     if fin.size > keep:
         fin = fin[np.argpartition(flat[fin], keep)[:keep]]
     fin = fin[np.argsort(flat[fin], kind="stable")]
-    n, f, i, gg, j = np.unravel_index(fin, cost.shape)
-    w1 = o1[n, f, i]
-    w2 = o2[n, gg, j]
-    return {"cost": flat[fin], "index": np.stack([n, f, w1, gg, w2], axis=1), "poses": D,
+    ni, fi, ki, gi, kj = np.unravel_index(fin, cost.shape)
+    w1 = o1[ni, fi, ki]
+    w2 = o2[ni, gi, kj]
+    return {"cost": flat[fin], "index": np.stack([ni, fi, w1, gi, w2], axis=1), "poses": D,
             "P1": P1, "P2": P2}
 
 

@@ -263,7 +263,20 @@ class ManipulationTask:
 
     # ------------------------------------------------------------------ the state machine
     def step(self, measurement: Measurement) -> ControlStep:
-        """One control step of the task at ``measurement.t`` (see the module docstring)."""
+        """One control step of the task at ``measurement.t`` (see the module docstring).
+
+        Raises only :class:`~pushmpc.interfaces.TaskFailed` (an unexpected error inside is
+        reported as one, with its type and message on one line)."""
+        try:
+            return self._step(measurement)
+        except TaskFailed:
+            raise
+        except Exception as exc:
+            msg = " ".join(str(exc).split())
+            raise TaskFailed(f"internal error in phase {self.phase} at t = {measurement.t:.1f} s: "
+                             f"{type(exc).__name__}: {msg}") from exc
+
+    def _step(self, measurement: Measurement) -> ControlStep:
         meas = measurement
         t = meas.t
         st = self.settings
