@@ -243,11 +243,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--anywhere", type=int, default=0, help="N more tasks, plan only, with the "
                    "package anywhere its footprint fits")
     p.add_argument("--no-paper", action="store_true", help="skip the paper's task in a room")
+    p.add_argument("--plan-only", action="store_true", help="plan the tasks, do not execute")
     p.add_argument("--json", help="write every row and the summary here")
     a = p.parse_args(argv)
     rng = np.random.default_rng(a.seed)
     tasks = [make_task(rng, a.margin) for _ in range(a.tasks)]
-    jobs = [(i, s, g, ws, "quasistatic", True) for i, (s, g, ws) in enumerate(tasks)]
+    jobs = [(i, s, g, ws, "quasistatic", not a.plan_only) for i, (s, g, ws) in enumerate(tasks)]
     jobs += [(i, s, g, ws, "mujoco", True) for i, (s, g, ws) in enumerate(tasks[:a.mujoco])]
     rng2 = np.random.default_rng(a.seed + 1)
     jobs += [(10_000 + i, *make_task(rng2, 0.0), "anywhere", False) for i in range(a.anywhere)]

@@ -229,17 +229,25 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
         tp = pl.template_plan(s, g, ws, robot_pose, current_face)
         if not isinstance(tp, str):
             heap.append((tp.duration, next(counter), "verified", tp))
+    def verify(kind: str, payload: Any) -> TaskPlan | None:
+        legs = _pair_legs(pr, payload, s, g) if kind == "pair" else payload
+        return _verify_legs(pl, ver, legs, r0)
+
+    # a direct push faster than any two-push plan could be ends the search here
+    lower2 = min(r0min.values()) + pl.min_repo_time() + _push_lower_bound(pl, s, g, 2)
+    direct = [h for h in heap if h[2] == "legs" and h[0] < lower2]
+    heapq.heapify(direct)
+    pr: dict[str, Any] = {}
+    quick = _branch_and_bound(direct, verify, ver, st.max_checks) if direct else None
+    if quick is not None and quick.duration <= lower2:
+        quick.stats.update({"checks": ver.checks, "stage": "one push"})
+        return quick
     # 2. two pushes
     if st.max_pushes >= 2:
         pr = _wall_filter(pl, _pair_candidates(pl, s, g, ws, r0min, start_ok, goal_ok,
                                                keep=12000), s, g, ws, 4000)
         heap.extend((c, next(counter), "pair", i) for i, c in enumerate(pr["cost"].tolist()))
     heapq.heapify(heap)
-
-    def verify(kind: str, payload: Any) -> TaskPlan | None:
-        legs = _pair_legs(pr, payload, s, g) if kind == "pair" else payload
-        return _verify_legs(pl, ver, legs, r0)
-
     best = _branch_and_bound(heap, verify, ver, st.max_checks)
     stage = "one/two pushes" if best is None or len(best.pushes) <= 2 else "paper template"
     # 3. three pushes, met in the middle

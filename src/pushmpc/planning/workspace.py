@@ -140,6 +140,30 @@ class Workspace:
             return np.full(c.shape[0], np.inf)
         return np.asarray(shapely.distance(shapely.polygons(c), self._union), dtype=float)
 
+    def _box_gaps(self, corners: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Lower bounds (n,) on the obstacle distance of footprints (n, k, 2): the distance
+        between their bounding boxes and the obstacles' (inf without obstacles)."""
+        ob = self._obstacle_boxes
+        if ob.shape[0] == 0:
+            return np.full(corners.shape[0], np.inf)
+        lo, hi = corners.min(axis=1), corners.max(axis=1)  # (n, 2)
+        dx = np.maximum(0.0, np.maximum(ob[None, :, 0] - hi[:, None, 0],
+                                        lo[:, None, 0] - ob[None, :, 2]))
+        dy = np.maximum(0.0, np.maximum(ob[None, :, 1] - hi[:, None, 1],
+                                        lo[:, None, 1] - ob[None, :, 3]))
+        return np.asarray(np.hypot(dx, dy).min(axis=1), dtype=float)
+
+    def obstacle_bound(self, corners: ArrayLike, threshold: float) -> NDArray[np.float64]:
+        """Obstacle distances (n,) of footprints (n, k, 2), exact where they are below
+        ``threshold`` and a lower bound of at least ``threshold`` elsewhere (bounding boxes
+        first: far footprints skip the exact GEOS distance)."""
+        c = np.asarray(corners, dtype=float)
+        out = self._box_gaps(c)
+        near = np.flatnonzero(out < threshold)
+        if near.size:
+            out[near] = self.obstacle_distance(c[near])
+        return out
+
     def distance(self, corners: ArrayLike) -> NDArray[np.float64]:
         """Distance (n,) of each footprint (n, k, 2) to the nearest wall or obstacle."""
         return np.minimum(self.wall_distance(corners), self.obstacle_distance(corners))
@@ -150,7 +174,7 @@ class Workspace:
         ok = self.wall_distance(c) >= self.clearance - 1e-12
         if self._union is not None and ok.any():
             idx = np.flatnonzero(ok)
-            d = self.obstacle_distance(c[idx])
+            d = self.obstacle_bound(c[idx], self.clearance)
             ok[idx] = d >= self.clearance - 1e-12
         return ok
 
@@ -165,11 +189,12 @@ class Workspace:
         wall = float(self.wall_distance(c).min())
         if self._union is None:
             return wall
-        dist = self.obstacle_distance(c)
         if n == 1:
-            return min(wall, float(dist[0]))
+            return min(wall, float(self.obstacle_distance(c)[0]))
         disp = np.sqrt(((c[1:] - c[:-1]) ** 2).sum(-1)).max(-1)  # (n-1,)
         half = 0.5 * np.maximum(np.r_[disp, 0.0], np.r_[0.0, disp])
+        # exact distances where they matter, bounding-box bounds elsewhere
+        dist = self.obstacle_bound(c, self.clearance + float(half.max()) + 1e-9)
         lower = dist - half
         cl = self.clearance
         if lower.min() >= cl:
