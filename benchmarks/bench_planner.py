@@ -118,17 +118,31 @@ def best_single_dubins(pl: PushPlanner, s: np.ndarray, g: np.ndarray) -> float |
     return best
 
 
+def _swept(corners: np.ndarray, ws: Workspace) -> float:
+    """Distance of the region swept between consecutive steps (convex hulls of each pair of
+    footprints) to the walls and obstacles, with shapely alone (independent of the planner)."""
+    pts = np.concatenate([corners[:-1], corners[1:]], axis=1)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    x0, y0, x1, y1 = ws.bounds  # type: ignore[misc]
+    room = shapely.box(x0, y0, x1, y1)
+    d = np.where(shapely.within(hulls, room), shapely.distance(hulls, room.exterior), -1.0)
+    for ob in ws.obstacles:
+        d = np.minimum(d, shapely.distance(hulls, shapely.Polygon(ob)))
+    return float(d.min())
+
+
 def executed_collision(task: ManipulationTask, log: dict[str, Any]) -> dict[str, float]:
-    """Smallest distance of the executed footprints (robot body + bumper, package) to walls and
-    obstacles, on the control steps and on the regions swept between them (clearance 0)."""
-    ws = replace(task.workspace, clearance=1e-9)
+    """Smallest distance [m] of the executed footprints (robot body + bumper, package) to the
+    walls and obstacles, at the control steps and over the regions swept between them (≤ 0: a
+    collision)."""
+    ws = task.workspace
     rp = np.stack([log["robot_x"], log["robot_y"], log["robot_theta"]], axis=1)
     op = np.stack([log["obj_x"], log["obj_y"], log["obj_theta"]], axis=1)
     rc = rect_corners(rp, robot_footprint(task.robot))
     oc = rect_corners(op, box_local(task.size))
     return {"robot_steps": float(ws.distance(rc).min()),
             "package_steps": float(ws.distance(oc).min()),
-            "robot_swept": ws.sweep_clearance(rc), "package_swept": ws.sweep_clearance(oc)}
+            "robot_swept": _swept(rc, ws), "package_swept": _swept(oc, ws)}
 
 
 def run_task(args: tuple[int, np.ndarray, np.ndarray, Workspace, str, bool]) -> dict[str, Any]:
