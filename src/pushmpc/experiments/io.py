@@ -111,7 +111,8 @@ def write_run(result: SimulationResult, out: Path, extra: dict[str, Any] | None 
                  f"{name}: final error {s['final_position_error_m'] * 1e3:.1f} "
                  f"mm, {s['final_orientation_error_deg']:.2f}°")
         plot_manipulation(result.log, out / "paths.png", sc.object.size, task.goal,
-                          start=task.start, robot_size=body, title=title)
+                          start=task.start, robot_size=body, workspace=task.workspace,
+                          plan=task.task_plan, title=title)
     else:
         title = (f"{name} — {'with' if sc.controller.pushing_constraint else 'without'} "
                  "constraint" + (" (failed)" if failure else ""))
