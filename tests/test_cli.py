@@ -162,9 +162,21 @@ def test_a_run_failing_midway_leaves_no_output_folder(tmp_path, scenario, monkey
     out = work / "out"
     argv = (["run", str(scenario), "--out", str(out)] if cmd == "run"
             else ["reproduce", "--quick", "--plant", "quasistatic", "--out", str(out)])
-    assert _exit_code(argv) != 0
+    code = _exit_code(argv)
+    assert code != 0
     assert steps["n"] == 6
-    assert list(work.iterdir()) == []
+    left = list(work.iterdir())
+    assert not [p for p in left if p.name.startswith(".")]  # no temporary folder
+    if isinstance(error, TaskFailed):
+        # a task that could not finish: exit 3 and its folder, saying so (issue 9)
+        import json
+        import shutil
+
+        assert code == 3 and left == [out]
+        assert json.loads((out / "summary.json").read_text())["status"] == "failed"
+        shutil.rmtree(out)
+    else:
+        assert left == []
     # a previous result in the output folder survives a failing run
     out.mkdir()
     (out / "summary.json").write_text("{}")
