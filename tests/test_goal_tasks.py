@@ -192,6 +192,12 @@ def test_unreachable_goal_raises_a_planning_error() -> None:
         planner(split, settings=SearchSettings(max_pushes=2)).plan(
             (-1.3, 0.0, 0.0), (1.3, 0.0, 0.0))
     assert "\n" not in str(info.value)
+    # pinned against the top wall, heading −30°: the robot fits only behind the front face,
+    # whose pushes run into the wall
+    pinned = Workspace(bounds=(0.0, 0.0, 5.0, 5.0))
+    with pytest.raises(PlanningError, match="no push on any face fits the room from the start"):
+        planner(pinned, settings=SearchSettings(max_pushes=3)).plan((1.41, 4.63, -0.52),
+                                                                    (1.93, 3.06, 1.03))
 
 
 def test_replan_after_a_perturbed_push_reaches_the_goal() -> None:

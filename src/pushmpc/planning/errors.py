@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from pushmpc.interfaces import TaskFailed
 
-__all__ = ["PlanningError"]
+__all__ = ["PlanningError", "fmt_pose"]
 
 
 class PlanningError(TaskFailed, ValueError):
@@ -23,3 +23,8 @@ def _wrap(a: float) -> float:
 
 def _unit(a: float) -> NDArray[np.float64]:
     return np.array([math.cos(a), math.sin(a)])
+
+
+def fmt_pose(pose: object, nd: int = 3) -> str:
+    """A pose as ``(x, y, θ)`` with plain numbers, for one-line messages."""
+    return "(" + ", ".join(f"{float(v):.{nd}f}" for v in np.asarray(pose).ravel()) + ")"

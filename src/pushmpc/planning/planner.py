@@ -51,7 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.model.params import RobotParams
-from pushmpc.planning.errors import PlanningError, _wrap
+from pushmpc.planning.errors import PlanningError, _wrap, fmt_pose
 from pushmpc.planning.faces import FaceKinematics, face_kinematics
 from pushmpc.planning.footprint import robot_footprint
 from pushmpc.planning.pushes import FACES, PlannerSettings, PushAction, plan_pushes
@@ -310,7 +310,7 @@ class PushPlanner:
             raise PlanningError(f"current_face: {current_face!r} is not a face")
         ws = self._relaxed(s, robot_pose, current_face)
         if not self.box_clear(g[None], ws)[0]:
-            raise PlanningError(f"goal: the package at {tuple(np.round(g, 3))} is outside the "
+            raise PlanningError(f"goal: the package at {fmt_pose(g, 3)} is outside the "
                                 "room or closer than the clearance to an obstacle")
         try:
             if self.settings.mode == "paper":

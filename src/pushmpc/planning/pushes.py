@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.model.params import RobotParams, Segment
-from pushmpc.planning.errors import PlanningError, _unit, _wrap
+from pushmpc.planning.errors import PlanningError, _unit, _wrap, fmt_pose
 from pushmpc.reference import PathReference
 
 __all__ = [
@@ -362,7 +362,7 @@ def plan_pushes(start: ArrayLike, goal: ArrayLike, size: tuple[float, float],
                          np.array([weight[k] for k in keys]), np.array([lower[k] for k in keys]))
     if sol is None:
         raise PlanningError(
-            f"goal {tuple(np.round(g, 4))} is not reachable from {tuple(np.round(s0, 4))} with "
+            f"goal {fmt_pose(g, 4)} is not reachable from {fmt_pose(s0, 4)} with "
             f"pushes {first}..3 of the template (straights would have to be negative)")
     lengths = dict(zero)
     lengths.update(zip(keys, (float(v) for v in sol), strict=True))

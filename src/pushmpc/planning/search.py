@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.planning.dubins import WORDS
-from pushmpc.planning.errors import PlanningError, _unit, _wrap
+from pushmpc.planning.errors import PlanningError, _unit, _wrap, fmt_pose
 from pushmpc.planning.extent import push_vertices, swept_bbox
 from pushmpc.planning.pushes import FACES, PushAction
 from pushmpc.planning.repo_oracle import RepoOracle
@@ -208,10 +208,10 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
     start_ok = {f: (not fresh) or bool(pl.robot_clear(s[None], f, ws)[0]) for f in FACE_LIST}
     goal_ok = {f: bool(pl.robot_clear(g[None], f, ws)[0]) for f in FACE_LIST}
     if not any(start_ok.values()):
-        raise PlanningError(f"start: no face of the package at {tuple(np.round(s, 3))} has "
+        raise PlanningError(f"start: no face of the package at {fmt_pose(s, 3)} has "
                             "room for the robot")
     if not any(goal_ok.values()):
-        raise PlanningError(f"goal: no face of the package at {tuple(np.round(g, 3))} has "
+        raise PlanningError(f"goal: no face of the package at {fmt_pose(g, 3)} has "
                             "room for the robot to push it there")
     counter = itertools.count()
     heap: list[tuple[float, int, str, Any]] = []
@@ -252,9 +252,10 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
     stage = "one/two pushes" if best is None or len(best.pushes) <= 2 else "paper template"
     # 3. three pushes, met in the middle
     lower3 = min(r0min.values()) + 2 * pl.min_repo_time() + _push_lower_bound(pl, s, g, 3)
+    tr: dict[str, Any] | None = None
     if st.max_pushes >= 3 and (best is None or lower3 < best.duration - 1e-9):
         tr = triple_candidates(pl, s, g, ws, r0min, start_ok, goal_ok)
-        if tr is not None:
+        if tr is not None and tr.get("table") is not None:
             heap = [] if best is None else [(best.duration, next(counter), "verified", best)]
             D, WC, PC, WV, PV = tr["poses"], tr["WC"], tr["PC"], tr["WV"], tr["PV"]
             for row in tr["table"]:
@@ -278,9 +279,14 @@ def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
         if found is not None and (best is None or found.duration < best.duration - 1e-9):
             best, stage = found, "many pushes"
     if best is None:
+        why = ""
+        if tr is not None and tr.get("table") is None:
+            why = ("; no push on any face fits the room from the start" if not tr["forward"]
+                   else "; no push on any face fits the room into the goal"
+                   if not tr["backward"] else "")
         raise PlanningError(
-            f"no plan from {tuple(np.round(s, 3))} to {tuple(np.round(g, 3))} within the search "
-            f"limits (up to {st.max_pushes} pushes, {ver.checks} candidate checks)")
+            f"no plan from {fmt_pose(s, 3)} to {fmt_pose(g, 3)} within the search "
+            f"limits (up to {st.max_pushes} pushes, {ver.checks} candidate checks){why}")
     if st.refine and len(best.pushes) >= 2 and best.mode == "auto":
         best = refine_plan(pl, best, s, g, ws, robot_pose, current_face)
     best.stats.update({"checks": ver.checks, "stage": stage})

@@ -61,8 +61,8 @@ def triple_candidates(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.flo
                       ws: Workspace, r0min: dict[str, float], start_ok: dict[str, bool],
                       goal_ok: dict[str, bool], K: int = 250,
                       keep: int = 1500) -> dict[str, Any] | None:
-    """Cheapest three-push joins (module docstring); None when no forward or backward push
-    fits."""
+    """Cheapest three-push joins (module docstring) as ``table``; ``table`` None (with the
+    sizes of the forward and backward sets) when none fits; None without poses."""
     st = pl.settings
     D = _coarse_poses(pl, s, g, ws, 1.5 * st.spacing, max(8, (3 * st.headings) // 4))
     N, nf = len(D), len(FACE_LIST)
@@ -99,7 +99,7 @@ def triple_candidates(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.flo
     Fi = top(C, lower(D, g[None]))
     Bi = top(V, lower(s[None], D))
     if Fi.size == 0 or Bi.size == 0:
-        return None
+        return {"table": None, "forward": int(Fi.size), "backward": int(Bi.size)}
     Rm = np.array([[min(pl.repo_time(f, h, 1), pl.repo_time(f, h, -1)) if f != h else np.inf
                     for h in FACE_LIST] for f in FACE_LIST])
     rows: list[NDArray[np.float64]] = []
@@ -135,7 +135,8 @@ def triple_candidates(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.flo
         rows.append(np.column_stack([tot[ii, jj], Fi[ii], fa[ii], Bi[jj], gb[jj],
                                      np.full(ii.size, hi), w[ii, jj], pcs[ok]]))
     if not rows:
-        return None
+        return {"table": None, "forward": int(Fi.size), "backward": int(Bi.size)}
     tab = np.concatenate(rows, axis=0)
     tab = tab[np.argsort(tab[:, 0], kind="stable")][:keep]
-    return {"table": tab, "poses": D, "WC": WC, "PC": PC, "WV": WV, "PV": PV}
+    return {"table": tab, "poses": D, "WC": WC, "PC": PC, "WV": WV, "PV": PV,
+            "forward": int(Fi.size), "backward": int(Bi.size)}
