@@ -52,8 +52,12 @@ def matches(eq: dict, module: str, old: tuple[str, ...], new: tuple[str, ...]) -
     if "pattern" in eq:
         if not re.search(eq["pattern"], old[0]):
             return False
-        return any(re.sub(eq["pattern"], rep, old[0], count=1) == new[0]
-                   for rep in eq["replacements"])
+        # the mutant changes one occurrence of the pattern: try each in turn
+        for m in re.finditer(eq["pattern"], old[0]):
+            for rep in eq["replacements"]:
+                if old[0][:m.start()] + m.expand(rep) + old[0][m.end():] == new[0]:
+                    return True
+        return False
     return old[0] == eq["old"].strip() and new[0] == eq["new"].strip()
 
 
