@@ -16,3 +16,16 @@ def test_error_dynamics_broadcasts_the_disturbance_leading_dimensions() -> None:
     assert f.shape == (3, 5)
     for i in range(3):
         np.testing.assert_array_equal(f[i], error_dynamics(e, u, v[i]))
+
+
+def test_error_jacobians_broadcast_the_disturbance_leading_dimensions() -> None:
+    from pushmpc.model import error_jacobians
+
+    e = np.array([0.01, -0.02, 0.05, 0.01, -0.03])
+    v = np.array([[0.15, 0.1, 0.0, 0.0], [0.2, -0.3, 0.05, -0.1], [0.0, 0.0, 0.0, 0.0]])
+    A, Bv = error_jacobians(e, v)
+    assert A.shape == (3, 5, 5) and Bv.shape == (3, 5, 4)
+    for i in range(3):
+        Ai, Bi = error_jacobians(e, v[i])
+        np.testing.assert_array_equal(A[i], Ai)
+        np.testing.assert_array_equal(Bv[i], Bi)
