@@ -21,8 +21,14 @@ def one_step(solver: str, pushing: bool = True, **settings: object):
     return ctrl, ctrl.step(Measurement(T_LINE, robot, np.array(cmd), obj))
 
 
+def tightest(solver: str) -> float:
+    """The tightest tolerance a backend accepts (riccati refuses below 1e-8)."""
+    return 1e-8 if solver == "riccati" else 1e-9
+
+
 def test_the_selectable_solvers_are_the_backends() -> None:
-    assert set(QP_SOLVERS) == set(BACKENDS)
+    # riccati is built from the stage layout by the controller, not from QPData
+    assert set(QP_SOLVERS) == set(BACKENDS) | {"riccati"}
     for name, cls in BACKENDS.items():
         assert cls.name == name
 
@@ -37,10 +43,10 @@ def test_backends_are_silent(solver: str, pushing: bool, capfd: pytest.CaptureFi
 
 @pytest.mark.parametrize("solver", QP_SOLVERS)
 def test_the_iteration_limit_reaches_the_solver(solver: str) -> None:
-    ctrl, step = one_step(solver, max_iter=10, qp_tol=1e-10)
+    ctrl, step = one_step(solver, max_iter=2, qp_tol=tightest(solver))
     assert step.status is Status.FALLBACK_BRAKE        # no previous plan to fall back on
     assert step.solver_status != "solved" and step.plan is None
-    assert 0 < step.iterations <= 10
+    assert 0 < step.iterations <= 2
     sol = ctrl.backend.solve()
     assert not sol.ok and sol.x is None
 
@@ -50,10 +56,11 @@ def test_the_tolerance_reaches_the_solver(solver: str) -> None:
     """A tight tolerance costs more iterations than a loose one and gives a more accurate
     solution (measured against the tightest)."""
     max_iter = 100000
-    runs = {tol: one_step(solver, qp_tol=tol, max_iter=max_iter)[1] for tol in (1e-3, 1e-9)}
+    tight = tightest(solver)
+    runs = {tol: one_step(solver, qp_tol=tol, max_iter=max_iter)[1] for tol in (1e-3, tight)}
     assert all(s.status is Status.SOLVED for s in runs.values())
-    assert runs[1e-9].iterations > runs[1e-3].iterations
-    ref = runs[1e-9].plan.inputs
+    assert runs[tight].iterations > runs[1e-3].iterations
+    ref = runs[tight].plan.inputs
     assert np.abs(runs[1e-3].plan.inputs - ref).max() > 1e-9
 
 

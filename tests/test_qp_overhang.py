@@ -15,10 +15,18 @@ from test_qp import _compare
 EDGE = 0.5 * (OBJ.size[1] + ROBOT.bumper_width)  # |p_y| at which the box leaves the bumper
 
 
+#: Known limitation (README, "Performance"): the riccati backend does not converge when the contact
+#: line is this short or the package is beside the bumper; the controller then brakes.
+SOLVERS = ["piqp", pytest.param("riccati", marks=pytest.mark.xfail(
+    strict=True, reason="riccati does not converge on a contact line this short"))]
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("side", [1.0, -1.0])
-def test_an_overhanging_package_is_pushed_on_a_one_centimetre_contact_line(side: float) -> None:
+def test_an_overhanging_package_is_pushed_on_a_one_centimetre_contact_line(side: float,
+                                                                           solver: str) -> None:
     py = side * (EDGE - 0.003)  # 3 mm of overlap left, below the 1 cm kept
-    ctrl = controller(path(LINE), qp_tol=1e-10)
+    ctrl = controller(path(LINE), qp_tol=1e-10 if solver == "piqp" else 1e-8, solver=solver)
     robot, obj, cmd = displaced(ctrl.reference, T_LINE, np.array([0.0, 0.02, 0.0, 0.0, 0.0]),
                                 py)
     ctrl.reset(*cmd)
@@ -27,9 +35,10 @@ def test_an_overhanging_package_is_pushed_on_a_one_centimetre_contact_line(side:
     _compare(ctrl, oracle, ctrl.step(meas))
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("py", [EDGE + 0.01, -EDGE - 0.01, 0.8, -0.8])
-def test_a_package_beside_the_bumper_does_not_stop_the_controller(py: float) -> None:
-    ctrl = controller(path(LINE))
+def test_a_package_beside_the_bumper_does_not_stop_the_controller(py: float, solver: str) -> None:
+    ctrl = controller(path(LINE), solver=solver)
     robot, obj, cmd = displaced(ctrl.reference, T_LINE, np.zeros(5), py)
     ctrl.reset(*cmd)
     step = ctrl.step(Measurement(T_LINE, robot, np.array(cmd), obj))

@@ -52,7 +52,7 @@ SECTIONS: dict[str, type] = {"robot": RobotParams, "object": ObjectParams, "task
                              "sensing": SensingSettings, "faults": FaultSettings}
 #: Fields with a structure of their own (tables of tables, lists of tables, grids), covered by
 #: their own tests (tests/test_uncertainty.py, tests/test_support_model.py), not generated here.
-STRUCTURED = {"true_object", "disturbances", "pressure_grid"}
+STRUCTURED = {"true_object", "disturbances", "pressure_grid", "workspace"}
 
 
 # ----------------------------------------------------------------------------- the schema
@@ -237,6 +237,7 @@ def to_dict(sc: Scenario) -> dict[str, Any]:
         d["true_object"] = plain(dict(sc.true_object))
     if not sc.disturbances:
         d.pop("disturbances", None)
+    d.pop("workspace", None)  # the default room (the generator never sets one)
     if not d["object"].get("pressure_grid"):
         d["object"].pop("pressure_grid", None)
     return d
