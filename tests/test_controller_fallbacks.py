@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from pushmpc.interfaces import Measurement, Status
-from test_controller import LINE, T_LINE, controller, displaced, path
+from test_controller import LINE, T_LINE, _force_failures, controller, displaced, path
 
 
 def failing_controller(**settings):
@@ -19,7 +19,7 @@ def failing_controller(**settings):
     ctrl.reset(*cmd)
     first = ctrl.step(Measurement(T_LINE, robot, np.array(cmd), obj))
     assert first.status is Status.SOLVED
-    ctrl.backend.solver.settings.max_iter = 1  # every later solve fails
+    _force_failures(ctrl)  # every later solve fails
     return ctrl, robot, obj
 
 

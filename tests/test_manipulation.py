@@ -178,7 +178,7 @@ def test_closed_loop_mujoco(quick_reproduction, mujoco_manipulation_log) -> None
     assert s["final_position_error_m"] < 0.02
     assert s["final_orientation_error_deg"] < 1.0
     log = mujoco_manipulation_log
-    for i in (1, 2):
+    for i in range(1, s["pushes"]):  # every repositioning between two pushes
         rows = np.flatnonzero(np.isin(log["phase"], [f"back{i}", f"around{i}"]))
         assert len(rows) > 10
         ox, oy = log["obj_x"][rows], log["obj_y"][rows]
