@@ -126,6 +126,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
     lead = Ts / 4 if opt.lead is None else opt.lead
     max_wait = Ts / 2 if opt.max_wait is None else opt.max_wait
     policy = make_policy(sc)
+    _warm_up(sc)
     goal_task = sc.task.goal is not None
     if goal_task:
         max_duration = getattr(getattr(policy, "settings", None), "max_duration", sc.duration)
@@ -308,3 +309,13 @@ def _write(sc: Scenario, out: Path, logger: Any, plans: list[tuple[float, NDArra
                                                      indent=2) + "\n")
         write_log_csv(log, out / "log.csv")
     return {"scenario": sc.name, **summary, **extra}
+
+
+def _warm_up(sc: Scenario) -> None:
+    """One step of a throwaway policy at the initial poses, before the node starts: the first
+    step compiles the solver's kernels (numba, cached per interpreter), which would otherwise
+    cost the first control periods on the robot."""
+    from pushmpc.simulation import initial_poses, make_policy
+
+    robot_pose, object_pose = initial_poses(sc)
+    make_policy(sc).step(Measurement(0.0, robot_pose, np.zeros(2), object_pose))
