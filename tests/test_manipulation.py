@@ -183,3 +183,16 @@ def test_closed_loop_mujoco(quick_reproduction, mujoco_manipulation_log) -> None
         assert len(rows) > 10
         ox, oy = log["obj_x"][rows], log["obj_y"][rows]
         assert np.hypot(ox - ox[0], oy - oy[0]).max() < 1e-3
+
+
+def test_goal_summary_slip_and_contact_loss_count_the_pushes_only(quasistatic_run) -> None:
+    """While repositioning the robot leaves the package by design: the task's slip and contact
+    loss are those of its pushes, not of the whole log (which would count the manoeuvres)."""
+    s = quasistatic_run.summary
+    pushes = [p["metrics"] for p in s["phases"] if p["kind"] == "push"]
+    assert s["max_lateral_slip_m"] == max(m["max_lateral_slip_m"] for m in pushes)
+    assert s["contact_lost_s"] == sum(m["contact_lost_s"] for m in pushes) == 0.0
+    assert s["max_lateral_slip_m"] < 0.005
+    # the whole log does see the manoeuvres: far more than any push slipped
+    rel_y = quasistatic_run.log["rel_y"]
+    assert float(np.abs(rel_y - rel_y[0]).max()) > 0.1

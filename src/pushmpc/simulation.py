@@ -427,7 +427,11 @@ def _result(sc: Scenario, logger: RunLogger, policy: Policy, meas: Measurement, 
 def task_summary(task: ManipulationTask, log: dict[str, NDArray[Any]],
                  Ts: float) -> dict[str, Any]:
     """A goal task's summary: final object pose and its error against the goal, the plan, the
-    pushes as executed and per-phase metrics."""
+    pushes as executed and per-phase metrics. ``max_lateral_slip_m`` and ``contact_lost_s``
+    are taken over the pushes only (while repositioning the robot leaves the package by design,
+    so the whole-run values of :func:`summarize` would count the manoeuvres)."""
+    phases = phase_summaries(log, Ts)
+    pushes = [p.metrics for p in phases if p.kind == "push" and p.metrics]
     final = np.array([log["obj_x"][-1], log["obj_y"][-1], log["obj_theta"][-1]], dtype=float)
     goal = task.goal
     plan = task.task_plan
@@ -456,7 +460,9 @@ def task_summary(task: ManipulationTask, log: dict[str, NDArray[Any]],
         "events": list(task.events), "workspace": task.workspace.as_dict(),
         "plan": [push_dict(p) for p in task.plan],
         "executed": [push_dict(p) for p in task.executed],
-        "phases": [p.as_dict() for p in phase_summaries(log, Ts)],
+        "phases": [p.as_dict() for p in phases],
+        "max_lateral_slip_m": max((m["max_lateral_slip_m"] for m in pushes), default=0.0),
+        "contact_lost_s": float(sum(m["contact_lost_s"] for m in pushes)),
     }
 
 
