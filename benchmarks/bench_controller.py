@@ -74,8 +74,11 @@ def backend_row(sc: Scenario, spec: str, meas: list[Measurement]) -> dict:
 
 def naive_row(sc: Scenario, meas: list[Measurement], n: int, solver: str) -> dict:
     """The oracle's dense rebuild on the first ``n`` measurements, beside a PIQP controller fed
-    the same ones (the oracle reads the controller's state before each of its steps)."""
-    ctrl = make_controller(sc)
+    the same ones (the oracle reads the controller's state before each of its steps). The
+    oracle forms the paper's error (the robot's pose), so the controller here does too
+    (``object_feedback`` off)."""
+    ctrl = make_controller(replace(sc, controller=replace(sc.controller, solver="piqp",
+                                                          object_feedback=False)))
     times, diffs = [], []
     for m in meas[:n]:
         res = oracle_step(ctrl, m, sc.task.speed, solver=solver)

@@ -37,6 +37,8 @@ def add_ros_parser(sub: Any) -> None:
                         epilog=_REMAP_HELP)
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", help="output folder (default runs/ros-<name>)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the files an earlier pushmpc run wrote into --out")
     r.add_argument("--stale", type=float, default=0.5,
                    help="stop the robot when a pose is older than this [s] (default 0.5)")
     r.add_argument("--mcap", action="store_true", help="also write run.mcap")
@@ -48,6 +50,8 @@ def add_ros_parser(sub: Any) -> None:
     s.add_argument("scenario", help="scenario TOML file")
     s.add_argument("--plant", choices=("quasistatic", "mujoco"), help="override the plant")
     s.add_argument("--out", help="output folder (default runs/ros-sim-<name>)")
+    s.add_argument("--overwrite", action="store_true",
+                   help="replace the files an earlier pushmpc run wrote into --out")
     s.add_argument("--rate", type=float, default=1.0,
                    help="simulated seconds per wall second; ≠ 1 publishes /clock (default 1)")
     s.add_argument("--duration", type=float, help="simulated time [s] (default: scenario's)")
@@ -74,6 +78,20 @@ def _usage_errors(func: Any) -> Any:
 
     wrapper.__doc__ = func.__doc__
     return wrapper
+
+
+def _folder(args: argparse.Namespace, name: str) -> Any:
+    """The output folder with the command line's guarantees (``pushmpc.outfolder``): nothing
+    that exists is deleted or overwritten, outputs appear only when the node finishes."""
+    from pushmpc.outfolder import OutputError, OutputFolder, default_out
+
+    out = Path(args.out) if args.out else default_out(name)
+    try:
+        return OutputFolder(out, overwrite=args.overwrite, scenario=Path(args.scenario),
+                            flag="--out" if args.out else "--out (default runs/ros-NAME)",
+                            command="ros")
+    except OutputError as exc:
+        raise _Usage(str(exc)) from None
 
 
 def _positive(name: str, value: float | None) -> None:
@@ -104,17 +122,22 @@ def cmd_ros_run(args: argparse.Namespace) -> int:
     _import_rospy()
     from pushmpc.ros.controller import ControllerOptions, run_controller
 
-    out = Path(args.out) if args.out else Path("runs") / f"ros-{sc.name}"
+    folder = _folder(args, f"ros-{sc.name}")
+    out = folder.out
     opt = ControllerOptions(stale_limit=args.stale, mcap=args.mcap,
                             start_timeout=args.start_timeout)
-    try:
-        s = run_controller(sc, out, remaps, opt)
-    except TaskFailed as exc:
-        print(f"pushmpc: task failed: {exc}", file=sys.stderr)
-        return 3
-    except TimeoutError as exc:
-        print(f"pushmpc: error: {exc}", file=sys.stderr)
-        return 1
+    with folder:
+        assert folder.tmp is not None
+        try:
+            s = run_controller(sc, folder.tmp, remaps, opt)
+        except TaskFailed as exc:
+            folder.commit()  # what the node wrote before the task failed
+            print(f"pushmpc: task failed: {exc} (outputs so far in {out})", file=sys.stderr)
+            return 3
+        except TimeoutError as exc:
+            print(f"pushmpc: error: {exc}", file=sys.stderr)
+            return 1
+        folder.commit()
     ros = s.get("ros", {})
     lat = ros.get("latency_ms") or {}
     nan = float("nan")
@@ -137,14 +160,18 @@ def cmd_ros_sim(args: argparse.Namespace) -> int:
     _import_rospy()
     from pushmpc.ros.sim import SimOptions, run_sim
 
-    out = Path(args.out) if args.out else Path("runs") / f"ros-sim-{sc.name}"
+    folder = _folder(args, f"ros-sim-{sc.name}")
+    out = folder.out
     opt = SimOptions(rate=args.rate, plant=args.plant, duration=args.duration,
                      connect_timeout=args.connect_timeout)
-    try:
-        s = run_sim(sc, out, remaps, opt)
-    except TimeoutError as exc:
-        print(f"pushmpc: error: {exc}", file=sys.stderr)
-        return 1
+    with folder:
+        assert folder.tmp is not None
+        try:
+            s = run_sim(sc, folder.tmp, remaps, opt)
+        except TimeoutError as exc:
+            print(f"pushmpc: error: {exc}", file=sys.stderr)
+            return 1
+        folder.commit()
     print(f"{sc.name} (ros sim, {s['plant']}, rate {s['rate']:g}): true final position error "
           f"{s['final_position_error_m']:.4f} m, orientation "
           f"{s['final_orientation_error_deg']:.2f} deg, {s['commands_received']} commands, "
