@@ -196,3 +196,21 @@ def test_goal_summary_slip_and_contact_loss_count_the_pushes_only(quasistatic_ru
     # the whole log does see the manoeuvres: far more than any push slipped
     rel_y = quasistatic_run.log["rel_y"]
     assert float(np.abs(rel_y - rel_y[0]).max()) > 0.1
+
+
+def test_a_goal_tasks_plant_is_the_true_package_at_the_plans_start(monkeypatch) -> None:
+    """``make_plant(sc, policy=task)`` places the plant at the task's own plan (planned once,
+    not again) and builds it from ``[true_object]`` like a path task's plant (simulate used to
+    build a goal task's plant from ``[object]``)."""
+    from pushmpc import simulation
+
+    sc = replace(manipulation_scenario(), true_object=(("mass", 3.0), ("mu_ground", 0.4)))
+    task = make_task(sc)
+    calls = []
+    monkeypatch.setattr(simulation, "make_task", lambda *a, **k: calls.append(a) or task)
+    with make_plant(sc, policy=task) as plant:
+        assert plant.obj.mass == 3.0 and plant.obj.mu_ground == 0.4  # type: ignore[attr-defined]
+        m = plant.reset()
+    assert calls == []  # no second planning
+    np.testing.assert_allclose(m.robot_pose, task.robot_start, atol=1e-12)
+    np.testing.assert_allclose(m.object_pose, task.start, atol=1e-12)

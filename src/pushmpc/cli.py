@@ -84,20 +84,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     folder = OutputFolder(out, overwrite=args.overwrite, scenario=scenario,
                           flag="--out" if args.out is not None else "--out (default runs/NAME)")
     from pushmpc.experiments.io import write_run
-    from pushmpc.simulation import make_plant, simulate
+    from pushmpc.simulation import make_plant, make_policy, simulate
 
     failure: TaskFailed | None = None
     with folder:
         tmp = folder.tmp
         assert tmp is not None
         try:
-            with make_plant(sc, render=True) if args.video else make_plant(sc) as plant:
+            policy = make_policy(sc)  # planned once: the plant starts at its plan's start
+            video = {"render": True} if args.video else {}
+            with make_plant(sc, policy=policy, **video) as plant:
                 rec = None
                 if args.mcap:  # keeps each step's plan for run.mcap (and the progress bar)
                     from pushmpc.io_mcap import PlanRecorder
 
                     rec = PlanRecorder.for_scenario(sc)
-                res = simulate(sc, plant=plant, progress=rec if rec is not None else True)
+                res = simulate(sc, plant=plant, policy=policy,
+                               progress=rec if rec is not None else True)
                 extra = {}
                 if args.video:
                     from pushmpc.plants.render import write_video

@@ -126,11 +126,16 @@ def initial_poses(sc: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64
     return robot, pose_ahead(robot, d, sc.task.object_offset)
 
 
-def make_plant(sc: Scenario, **options: Any) -> Plant:
+def make_plant(sc: Scenario, *, policy: Policy | None = None, **options: Any) -> Plant:
     """The scenario's plant, placed at :func:`initial_poses` (``options`` go to the plant, e.g.
     ``render=True`` for MuJoCo). Its package is :attr:`Scenario.plant_object` (``[object]`` with
-    ``[true_object]``'s fields); the controller assumes ``[object]``."""
-    robot_pose, object_pose = initial_poses(sc)
+    ``[true_object]``'s fields); the controller assumes ``[object]``. For a goal task, pass the
+    ``policy`` (a :class:`ManipulationTask`) to place the plant at its plan's start without
+    planning the task a second time."""
+    if isinstance(policy, ManipulationTask):
+        robot_pose, object_pose = policy.robot_start, policy.start.copy()
+    else:
+        robot_pose, object_pose = initial_poses(sc)
     if sc.plant == "mujoco":
         options.setdefault("settings", sc.mujoco)
     return create_plant(sc.plant, sc.robot, sc.plant_object, sc.controller.Ts,
@@ -353,12 +358,8 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
     if policy is None:
         policy = make_policy(sc)
     own = plant is None
-    if plant is None and isinstance(policy, ManipulationTask):  # at the task's own start
-        options = {"settings": sc.mujoco} if sc.plant == "mujoco" else {}
-        plant = create_plant(sc.plant, sc.robot, sc.object, sc.controller.Ts,
-                             robot_pose=policy.robot_start, object_pose=policy.start, **options)
     if plant is None:
-        plant = make_plant(sc)
+        plant = make_plant(sc, policy=policy)
     Ts = sc.controller.Ts
     n = round(sc.duration / Ts) + 1
     logger = RunLogger(sc.robot, sc.plant_object)

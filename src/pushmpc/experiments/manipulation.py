@@ -23,7 +23,7 @@ from pushmpc.planning.task import ManipulationSettings
 from pushmpc.planning.workspace import Workspace
 from pushmpc.progress import Progress
 from pushmpc.scenario import Scenario, TaskSpec
-from pushmpc.simulation import SimulationResult, make_plant, simulate
+from pushmpc.simulation import SimulationResult, make_plant, make_task, simulate
 
 __all__ = ["PAPER_GOAL", "PAPER_ROOM", "PAPER_START", "manipulation_scenario",
            "reproduce_manipulation"]
@@ -61,8 +61,9 @@ def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
     options: dict[str, Any] = {"render": True, "width": 480, "height": 360, "fps": 5.0} \
         if video else {}
     video_name = None
-    with make_plant(sc, **options) as plant_obj:
-        res: SimulationResult = simulate(sc, plant=plant_obj)
+    task = make_task(sc, settings=st)
+    with make_plant(sc, policy=task, **options) as plant_obj:
+        res: SimulationResult = simulate(sc, plant=plant_obj, policy=task)
         if video:
             from pushmpc.plants.render import write_video
 
@@ -73,8 +74,6 @@ def reproduce_manipulation(out: Path, plant: str, quick: bool = False,
     logs.mkdir(parents=True, exist_ok=True)
     write_log_csv(res.log, logs / "manipulation.csv")
     s = res.summary
-    task = res.task
-    assert task is not None
     plot_manipulation(res.log, out / "manipulation.png", sc.object.size, task.goal,
                       start=task.start, plan=task.task_plan,
                       title=f"Complete manipulation ({plant}): final error "
