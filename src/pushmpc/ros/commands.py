@@ -134,6 +134,11 @@ def cmd_ros_run(args: argparse.Namespace) -> int:
             folder.commit()  # what the node wrote before the task failed
             print(f"pushmpc: task failed: {exc} (outputs so far in {out})", file=sys.stderr)
             return 3
+        except KeyboardInterrupt:
+            # Ctrl-C is how a ROS node is stopped: the node has stopped the robot and written
+            # its summary and log; keep them
+            folder.commit()
+            raise
         except TimeoutError as exc:
             print(f"pushmpc: error: {exc}", file=sys.stderr)
             return 1
