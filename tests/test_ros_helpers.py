@@ -75,3 +75,21 @@ def test_true_errors_against_the_reference_and_the_goal():
     e = true_errors(sc, 1.0, np.array([1.0, 0.46, -3.0]))
     assert e["final_position_error_m"] == pytest.approx(0.04)
     assert e["final_orientation_error_deg"] == pytest.approx(math.degrees(2 * math.pi - 6.0))
+
+
+@pytest.mark.parametrize("cmd", ["run", "sim"])
+def test_ros_commands_refuse_an_existing_output_folder(tmp_path, capsys, cmd):
+    """`pushmpc ros run|sim --out DIR` follow `pushmpc run`'s folder rules: an existing
+    non-empty folder is refused (exit 2, one line) before ROS is touched, and left as it was."""
+    from pushmpc.cli import main
+
+    scen = tmp_path / "s.toml"
+    scen.write_text('[[task.segments]]\nkind = "line"\nlength = 0.5\n')
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep")
+    assert main(["ros", cmd, str(scen), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--overwrite" in err
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+    assert (out / "notes.txt").read_text() == "keep"

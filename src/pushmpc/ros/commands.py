@@ -119,10 +119,10 @@ def cmd_ros_run(args: argparse.Namespace) -> int:
     _positive("--stale", args.stale)
     _positive("--start-timeout", args.start_timeout)
     remaps = _remaps(args)
+    folder = _folder(args, f"ros-{sc.name}")
     _import_rospy()
     from pushmpc.ros.controller import ControllerOptions, run_controller
 
-    folder = _folder(args, f"ros-{sc.name}")
     out = folder.out
     opt = ControllerOptions(stale_limit=args.stale, mcap=args.mcap,
                             start_timeout=args.start_timeout)
@@ -162,10 +162,10 @@ def cmd_ros_sim(args: argparse.Namespace) -> int:
     _positive("--duration", args.duration)
     _positive("--connect-timeout", args.connect_timeout)
     remaps = _remaps(args)
+    folder = _folder(args, f"ros-sim-{sc.name}")
     _import_rospy()
     from pushmpc.ros.sim import SimOptions, run_sim
 
-    folder = _folder(args, f"ros-sim-{sc.name}")
     out = folder.out
     opt = SimOptions(rate=args.rate, plant=args.plant, duration=args.duration,
                      connect_timeout=args.connect_timeout)
