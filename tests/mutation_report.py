@@ -120,7 +120,16 @@ def main(argv: list[str] | None = None) -> int:
                    f"{c['equivalent']} | {c['survived'] + c['other']} | {c['no tests']} | "
                    f"{score:.1f} % |")
     if equivalent_found:
-        out += ["", "Equivalent mutants (documented in tests/mutation_equivalent.toml):", ""]
+        out += ["", "Equivalent mutants by entry of tests/mutation_equivalent.toml:", "",
+                "| module | change | mutants | why equivalent |", "|---|---|---|---|"]
+        for eq, n in zip(equivalents, used, strict=True):
+            if n:
+                change = (f"`{eq['old']}` → `{eq['new']}`" if "old" in eq
+                          else f"pattern `{eq['pattern']}`, {len(eq['replacements'])} variants")
+                change = change.replace("|", "\\|")
+                out.append(f"| `{eq['module']}` | {change} | {n} | "
+                           f"{' '.join(eq['reason'].split())} |")
+        out += ["", "Each equivalent mutant:", ""]
         for _module, name, old, new, reason in equivalent_found:
             out.append(f"- `{name}`: `{' '.join(old)}` → `{' '.join(new)}` — {reason}")
     if open_survivors:
