@@ -113,12 +113,18 @@ def main(argv: list[str] | None = None) -> int:
         score = 100.0 * detected / denom if denom else 100.0
         rows.append((module, total, count, score))
 
-    out = ["| module | mutants | killed | timeout | equivalent | survived | no tests | score |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = ["| module | mutants | killed | timeout | equivalent | survived | no tests | score |"
+           " raw |", "|---|---|---|---|---|---|---|---|---|"]
     for module, total, c, score in rows:
+        raw = 100.0 * (c["killed"] + c["timeout"]) / total
         out.append(f"| `{module}` | {total} | {c['killed']} | {c['timeout']} | "
                    f"{c['equivalent']} | {c['survived'] + c['other']} | {c['no tests']} | "
-                   f"{score:.1f} % |")
+                   f"{score:.1f} % | {raw:.1f} % |")
+    n_all = sum(t for _, t, _, _ in rows)
+    d_all = sum(c["killed"] + c["timeout"] for _, _, c, _ in rows)
+    e_all = sum(c["equivalent"] for _, _, c, _ in rows)
+    out.append(f"| all | {n_all} | | | {e_all} | | | {100.0 * d_all / (n_all - e_all):.1f} % | "
+               f"{100.0 * d_all / n_all:.1f} % |")
     if equivalent_found:
         out += ["", "Equivalent mutants by entry of tests/mutation_equivalent.toml:", "",
                 "| module | change | mutants | why equivalent |", "|---|---|---|---|"]
@@ -127,8 +133,8 @@ def main(argv: list[str] | None = None) -> int:
                 change = (f"`{eq['old']}` → `{eq['new']}`" if "old" in eq
                           else f"pattern `{eq['pattern']}`, {len(eq['replacements'])} variants")
                 change = change.replace("|", "\\|")
-                out.append(f"| `{eq['module']}` | {change} | {n} | "
-                           f"{' '.join(eq['reason'].split())} |")
+                why = " ".join(eq["reason"].split()).replace("|", "\\|")
+                out.append(f"| `{eq['module']}` | {change} | {n} | {why} |")
         out += ["", "Each equivalent mutant:", ""]
         for _module, name, old, new, reason in equivalent_found:
             out.append(f"- `{name}`: `{' '.join(old)}` → `{' '.join(new)}` — {reason}")
