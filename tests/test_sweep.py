@@ -380,3 +380,25 @@ def test_the_shipped_example_sweep_is_valid():
     assert len(runs) == 36 and all(r.error is None for r in runs)
     assert sw.parameters == ["object.mu_pusher", "task.initial_error[1]",
                              "task.initial_error[2]", "object.size"]
+
+
+def test_true_object_fields_can_be_swept_and_are_reported_as_the_plants() -> None:
+    """``true_object.*`` (a table of the fields that differ) is swept like any field; its
+    ledger value is the package the plant simulates: the swept value, or ``[object]``'s."""
+    from pathlib import Path
+
+    from pushmpc.scenario import scenario_from_dict
+    from pushmpc.sweep.spec import get_field, load_sweep, parse_path
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    for kind in ("line", "curve"):
+        sw = load_sweep(root / f"sweep_robustness_{kind}.toml")
+        runs = sw.runs()
+        assert len(runs) == 100 and all(r.error is None for r in runs)
+        r = runs[3]
+        assert r.params["true_object.mu_pusher"] == r.raw["true_object"]["mu_pusher"]
+        assert 0.18 <= r.params["true_object.mu_pusher"] <= 0.45
+    sc = scenario_from_dict({"object": {"mass": 2.5}, "true_object": {"mu_pusher": 0.2},
+                             "task": {"segments": [{"kind": "line", "length": 1.0}]}})
+    assert get_field(sc, parse_path("true_object.mu_pusher")) == 0.2
+    assert get_field(sc, parse_path("true_object.mass")) == 2.5  # not swept: [object]'s

@@ -97,6 +97,9 @@ def get_field(sc: Scenario, tokens: tuple[PathToken, ...]) -> Any:
             if not isinstance(value, tuple) or tok >= len(value):
                 raise KeyError(tok)
             value = value[tok]
+        elif tok == "true_object" and isinstance(value, Scenario):
+            # the package the plant simulates: [object] with [true_object]'s fields replaced
+            value = value.plant_object
         else:
             if not dataclasses.is_dataclass(value) or tok not in {
                     f.name for f in dataclasses.fields(value)}:
