@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike
 
 from pushmpc._schema import param
 from pushmpc.interfaces import Measurement
+from pushmpc.model.robot import wrap_angle
 
 __all__ = [
     "Disturbance",
@@ -106,10 +107,6 @@ def random_streams(seed: int, n: int = 2) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
 
-def _wrap(a: float) -> float:
-    return math.pi - (math.pi - a) % (2.0 * math.pi)
-
-
 class MeasurementChannel:
     """Between plant and policy: noise, delay and dropout (see the module docstring).
 
@@ -145,8 +142,8 @@ class MeasurementChannel:
             r[:2] += self._sig_p * n[:2]
             o[:2] += self._sig_p * n[3:5]
         if self._sig_h:  # headings stay in (-π, π]; without noise they are passed on exactly
-            r[2] = _wrap(r[2] + self._sig_h * n[2])
-            o[2] = _wrap(o[2] + self._sig_h * n[5])
+            r[2] = float(wrap_angle(r[2] + self._sig_h * n[2]))
+            o[2] = float(wrap_angle(o[2] + self._sig_h * n[5]))
         return Measurement(t=m.t, robot_pose=r, robot_velocity=np.array(m.robot_velocity,
                                                                         dtype=float),
                            object_pose=o)
