@@ -29,9 +29,11 @@ $(VENV)/.installed-bench: $(VENV)/.installed
 reproduce: $(VENV)/.installed
 	$(BIN)/pushmpc reproduce --out $(OUT) --overwrite
 
+# The default suite on every core (pytest-xdist; TEST_JOBS=0 runs it in this one process).
+TEST_JOBS ?= auto
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q -m "not ros"
+	$(BIN)/python -m pytest -q -m "not ros" -n $(TEST_JOBS)
 
 # The property-based tests on >= 5,000 examples each (scenario loader, CLI path handling).
 test-long: $(VENV)/.installed-test

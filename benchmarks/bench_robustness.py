@@ -24,6 +24,11 @@ off and friction margin 1; ``default``: the controller's defaults; ``margin`` an
 ≤ 2 cm from its reference and contact was lost for ≤ 1 s in total. A crash (any exception) is
 counted and reported. Writes ``robustness.json`` (every case and outcome), ``robustness.md``
 (the table) and ``robustness.png`` (success rate against each factor) into ``--out``.
+
+The same Monte Carlo through ``pushmpc sweep`` (``examples/sweep_robustness_{line,curve}.toml``,
+run with and without ``--plant mujoco``): ``python benchmarks/bench_robustness.py --from-sweeps
+DIR [DIR ...]`` reads the ledgers back and draws the same table and figure
+(``robustness_sweeps.{md,png}``).
 """
 
 from __future__ import annotations
@@ -219,6 +224,69 @@ def _figure(cases: dict[int, dict[str, Any]], results: list[dict[str, Any]],
     plt.close(fig)
 
 
+def cases_from_sweeps(folders: list[Path]) -> tuple[dict[str, dict[str, Any]],
+                                                     list[dict[str, Any]], list[str]]:
+    """Cases and outcomes read back from ``pushmpc sweep`` ledgers (``DIR/results.sqlite``).
+
+    Each row's fully resolved scenario (the ledger's ``scenario`` column) gives the factors in
+    this benchmark's terms: the plant's package against the controller's (factors), sensing,
+    φ, the shove's direction from the path's heading at its time; the method is ``default`` or
+    ``paper`` from ``controller.object_feedback``. A row whose status is not ``completed``
+    counts as a crash. Success is this benchmark's criterion (the sweep files use the same).
+    """
+    import sqlite3
+
+    cases: dict[str, dict[str, Any]] = {}
+    results: list[dict[str, Any]] = []
+    methods: list[str] = []
+    for folder in folders:
+        path = folder / "results.sqlite"
+        if not path.is_file():
+            raise SystemExit(f"--from-sweeps: no ledger at {path}")
+        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        con.row_factory = sqlite3.Row
+        rows = [dict(r) for r in con.execute("SELECT * FROM runs ORDER BY key")]
+        con.close()
+        for row in rows:
+            sc = json.loads(row["scenario"])
+            segs = sc["task"]["segments"]
+            path_kind = "line" if len(segs) == 1 and segs[0]["kind"] == "line" else "curve"
+            obj, true, sens = sc["object"], sc.get("true_object", {}), sc.get("sensing", {})
+            ref = PathReference(tuple(Segment(**g) for g in segs), sc["task"]["speed"],
+                                sc["task"]["ramp_time"], (0.0, 0.0, 0.0), 0.25 + 0.15)
+            dist = sc["disturbances"][0]
+            heading = float(ref.object(np.array([dist["time"]]))[0, 2])
+            dx, dy = dist["object_shift"][:2]
+            rel = math.degrees(math.atan2(math.sin(math.atan2(dy, dx) - heading),
+                                          math.cos(math.atan2(dy, dx) - heading)))
+            index = f"{sc['name']}-{sc['seed']}"
+            cases.setdefault(index, {
+                "index": index, "path": path_kind, "phi": sc["task"]["initial_error"][1],
+                "mu_pusher_factor": true.get("mu_pusher", obj["mu_pusher"]) / obj["mu_pusher"],
+                "mass_factor": true.get("mass", obj["mass"]) / obj["mass"],
+                "mu_ground_factor": true.get("mu_ground", obj["mu_ground"]) / obj["mu_ground"],
+                "position_noise_mm": 1e3 * sens.get("position_noise", 0.0),
+                "heading_noise_deg": sens.get("heading_noise_deg", 0.0),
+                "delay_steps": sens.get("delay_steps", 0), "dropout": sens.get("dropout", 0.0),
+                "shove_angle_deg": rel})
+            method = ("paper" if sc.get("controller", {}).get("object_feedback") is False
+                      else "default")
+            if method not in methods:
+                methods.append(method)
+            crashed = row["status"] != "completed"
+            out: dict[str, Any] = {"index": index, "plant": sc["plant"], "method": method,
+                                   "crashed": crashed, "wall_s": row["wall_time_s"]}
+            if crashed:
+                out.update(success=False, error=row["error"])
+            else:
+                out.update(final_error_m=row["final_position_error_m"],
+                           contact_lost_s=row["contact_lost_s"],
+                           success=bool(row["final_position_error_m"] <= SUCCESS_ERROR_M
+                                        and row["contact_lost_s"] <= SUCCESS_LOST_S))
+            results.append(out)
+    return cases, results, sorted(methods, key=lambda m: m != "paper")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--qs", type=int, default=200, help="quasi-static cases")
@@ -229,7 +297,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
     ap.add_argument("--replot", action="store_true",
                     help="redraw table and figure from --out/robustness.json, run nothing")
+    ap.add_argument("--from-sweeps", type=Path, nargs="+", metavar="DIR",
+                    help="draw table and figure (robustness_sweeps.{md,png}) from these "
+                         "`pushmpc sweep` output folders, run nothing")
     args = ap.parse_args(argv)
+    if args.from_sweeps:
+        cases_s, results_s, meths = cases_from_sweeps(args.from_sweeps)
+        table = _table(cases_s, results_s, meths)
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "robustness_sweeps.md").write_text(
+            "From the ledgers of " + ", ".join(f"`{d}`" for d in args.from_sweeps)
+            + f" ({len(results_s)} runs).\n\n{table}\n", encoding="utf-8")
+        _figure(cases_s, results_s, meths, args.out / "robustness_sweeps.png")
+        print(table)
+        return 0
     if args.replot:
         data = json.loads((args.out / "robustness.json").read_text(encoding="utf-8"))
         cases_r = {c["index"]: c for c in data["cases"]}

@@ -47,6 +47,35 @@ def test_run_writes_summary_log_and_figure(tmp_path, scenario, capsys):
     assert "final position error" in capsys.readouterr().out
 
 
+def test_run_simulates_with_blas_on_one_thread_as_a_sweep_worker(tmp_path, scenario,
+                                                                  monkeypatch):
+    """``pushmpc run`` pins BLAS to one thread, like the sweep's workers, so that a run exported
+    from a ledger reproduces its row bit for bit (an ejected package on MuJoCo ended 0.51 m or
+    1.29 m off with 2 or 1 BLAS threads). The sweep's own run is compared here too."""
+    from threadpoolctl import threadpool_info
+
+    import pushmpc.simulation as simulation
+    from pushmpc.sweep.runner import execute_run
+
+    seen: list[int] = []
+    real = simulation.simulate
+
+    def recording(*a, **k):
+        seen.extend(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        return real(*a, **k)
+
+    monkeypatch.setattr(simulation, "simulate", recording)
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out)]) == 0
+    assert seen and set(seen) == {1}
+    monkeypatch.setattr(simulation, "simulate", real)
+    import tomllib
+
+    row = execute_run(tomllib.loads(scenario.read_text()))
+    s = json.loads((out / "summary.json").read_text())
+    assert row["metrics"]["final_position_error_m"] == s["final_position_error_m"]
+
+
 def test_no_constraint_flag(tmp_path, scenario):
     out = tmp_path / "o"
     assert main(["run", str(scenario), "--out", str(out), "--no-constraint"]) == 0

@@ -243,6 +243,32 @@ def test_a_mujoco_shove_sets_the_package_at_rest_and_contacts_resolve() -> None:
         assert np.allclose(m.object_pose, m1.object_pose, atol=5e-4)   # stays where it was put
 
 
+@pytest.mark.parametrize("shift", [(-0.02, 0.03, 0.0), (-0.02, -0.03, 0.0), (-0.03, 0.0, 0.1),
+                                   (-0.03, 0.0, -0.1)])
+def test_a_mujoco_shove_into_the_bumper_is_pushed_back_out_not_expelled(shift) -> None:
+    """The package cannot be shoved into the robot: it ends touching the bumper (MuJoCo's signed
+    distance ≥ −1 mm), its sideways part and turn kept, and stays there at rest instead of
+    being expelled by the soft contact (which sent it off at metres per second)."""
+    import mujoco
+
+    with MujocoPlant(RobotParams(), ObjectParams(), 0.1) as plant:
+        m0 = plant.reset()
+        m1 = plant.displace_object(shift)
+        rel = m1.object_pose - m0.object_pose
+        # out along the bumper's normal; a turned box along its own face's normal (≈ 2 mm aside)
+        assert rel[1] == pytest.approx(shift[1], abs=1e-6 if shift[2] == 0.0 else 3e-3)
+        assert rel[2] == pytest.approx(shift[2], abs=1e-9)
+        g, ft = plant.geometry, np.zeros(6)
+        for pusher in g.pusher_geoms:
+            assert mujoco.mj_geomDistance(plant.model, plant.data, g.package_box, pusher, 0.0,
+                                          ft) >= -1e-3
+        # a turned box touches with a corner, further forward than the square one
+        assert (0.0 if shift[2] == 0.0 else 0.005) - 1e-3 <= rel[0] <= 0.03
+        for _ in range(5):
+            m = plant.step((0.0, 0.0))
+        assert np.allclose(m.object_pose, m1.object_pose, atol=1e-3)
+
+
 @pytest.mark.parametrize("plant", PLANTS)
 def test_true_object_changes_the_plant_not_the_controller(plant: str) -> None:
     doc = _doc(plant, duration=10.0, length=1.0, true_object={"mu_pusher": 0.12, "mass": 3.0})

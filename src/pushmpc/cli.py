@@ -83,11 +83,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_out(sc.name)
     folder = OutputFolder(out, overwrite=args.overwrite, scenario=scenario,
                           flag="--out" if args.out is not None else "--out (default runs/NAME)")
+    from threadpoolctl import threadpool_limits
+
     from pushmpc.experiments.io import write_run
     from pushmpc.simulation import make_plant, make_policy, simulate
 
     failure: TaskFailed | None = None
-    with folder:
+    # BLAS on one thread, as in a sweep's workers: the controller's matrices are small, and a
+    # run exported from a sweep (--export KEY) then reproduces the ledger's row to the last bit.
+    with folder, threadpool_limits(limits=1):
         tmp = folder.tmp
         assert tmp is not None
         try:

@@ -83,6 +83,7 @@ _CASTER_RADIUS = 0.0375  # 75 mm caster wheel (modelling choice), touching the b
 _WHEEL_HALF_WIDTH = 0.0235  # 47 mm tyre width (visual geom and wheel inertia)
 _WHEEL_MASS_FRACTION = 0.05  # each drive wheel; the rest is the chassis
 _BUMPER_MASS_FRACTION = 0.02  # the floating bumper plate
+_SHOVE_PENETRATION = 1e-3  # a shove leaving more penetration than this is undone [m]
 _COM_X = -0.04  # chassis centre of mass behind the axle [m]
 _COM_HEIGHT = 0.15  # chassis centre of mass above the floor [m]
 _INERTIA_BOX_HEIGHT = 0.18  # height of the box (body length x body width) whose inertia
@@ -499,11 +500,29 @@ class MujocoPlant:
         return total
 
     def displace_object(self, delta: ArrayLike) -> Measurement:
-        """Shove the package by ``(dx, dy, dθ)`` (world frame), at rest; contacts then resolve."""
-        d, g = self._data, self._geo
+        """Shove the package by ``(dx, dy, dθ)`` (world frame), at rest; contacts then resolve.
+
+        A shove cannot put the package inside the robot: where the displaced package would
+        penetrate the bumper or the chassis by more than ``_SHOVE_PENETRATION``, it is moved
+        back out along the minimum translation (MuJoCo's signed distance between the two
+        geoms), as the quasi-static plant does. Without this, the soft contact would expel a
+        package pushed centimetres into the bumper at metres per second.
+        """
+        m, d, g = self._model, self._data, self._geo
         d.qpos[g.package_qpos:g.package_qpos + 3] += _pose(delta, "delta")
         d.qvel[g.package_qvel:g.package_qvel + 3] = 0.0
-        mujoco.mj_forward(self._model, d)
+        mujoco.mj_forward(m, d)
+        fromto = np.zeros(6)
+        for _ in range(8):
+            moved = False
+            for pusher in sorted(g.pusher_geoms):
+                dist = mujoco.mj_geomDistance(m, d, g.package_box, pusher, 0.0, fromto)
+                if dist < -_SHOVE_PENETRATION:  # fromto: package point -> pusher point, |.| = -dist
+                    d.qpos[g.package_qpos:g.package_qpos + 2] += fromto[3:5] - fromto[0:2]
+                    mujoco.mj_forward(m, d)
+                    moved = True
+            if not moved:
+                break
         return self.measure()
 
     def measure(self) -> Measurement:
