@@ -394,7 +394,17 @@ def test_true_object_fields_can_be_swept_and_are_reported_as_the_plants() -> Non
     for kind in ("line", "curve"):
         sw = load_sweep(root / f"sweep_robustness_{kind}.toml")
         runs = sw.runs()
-        assert len(runs) == 100 and all(r.error is None for r in runs)
+        assert len(runs) == 200 and all(r.error is None for r in runs)
+        # the default and the paper's method on the same draws (common random numbers)
+        assert [r.raw["controller"]["object_feedback"] for r in (runs[0], runs[100])] == [
+            True, False]
+        def drawn(run):
+            return {k: v for k, v in run.params.items() if not k.startswith("controller.")}
+
+        for a, b in zip(runs[:100], runs[100:], strict=True):
+            assert a.seed == b.seed and drawn(a) == drawn(b) and len(drawn(a)) == 10
+        # never shoved into the bumper at the start heading (+x)
+        assert all(r.params["disturbances[0].object_shift"][0] >= 0.0 for r in runs)
         r = runs[3]
         assert r.params["true_object.mu_pusher"] == r.raw["true_object"]["mu_pusher"]
         assert 0.18 <= r.params["true_object.mu_pusher"] <= 0.45
