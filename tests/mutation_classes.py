@@ -88,6 +88,39 @@ CLASSES = (
               "test_mujoco_control_period_must_be_a_multiple_of_the_timestep",)),
 )
 
+RIC, KER = "pushmpc/control/riccati.py", "pushmpc/control/kernels.py"
+RICCATI_TESTS = ("tests/test_riccati.py",)
+#: The default solver's numba kernels, which mutmut cannot mutate (it leaves decorated functions
+#: alone): single-line bugs in the Riccati interior point and the compiled linearization, each
+#: run against the riccati tests (riccati against PIQP and the exact QP, the kernel against the
+#: NumPy path). Each costs a fresh numba compilation (≈ 15–20 s). Not listed: the signs of the
+#: pushing slacks (``Kp[·, 4:8]``) — riccati has not been seen to converge with an active slack
+#: (those steps go to its PIQP fallback), and an inactive slack's sign changes nothing.
+NUMBA_CLASSES = (
+    BugClass("riccati: pushing constraint's p_y sign", RIC, "Me[0, 1] = -py", "Me[0, 1] = py",
+             RICCATI_TESTS),
+    BugClass("riccati: terminal weight replaced by the stage weight", RIC,
+             "P[j, j] = 2.0 * Pd[j]", "P[j, j] = 2.0 * Qd[j]", RICCATI_TESTS),
+    BugClass("riccati: Δu coupling sign in the recursion", RIC,
+             "X[r, 5 + r] = -(2.0 * Rdu[r] + Sr[i, r])", "X[r, 5 + r] = (2.0 * Rdu[r] + Sr[i, r])",
+             RICCATI_TESTS),
+    BugClass("riccati: 2×2 inverse's off-diagonal sign", RIC,
+             "Hi[0, 1] = Hi[1, 0] = -h01 / det", "Hi[0, 1] = Hi[1, 0] = h01 / det", RICCATI_TESTS),
+    BugClass("riccati: force weight dropped from the elimination", RIC,
+             "d = Sy[i, j] + (2.0 * Rf[j] if j < 4 else 0.0)", "d = Sy[i, j]", RICCATI_TESTS),
+    BugClass("riccati: step length ignores the duals", RIC,
+             "        if dl.flat[j] < 0.0:\n", "        if dl.flat[j] > 0.0:\n", RICCATI_TESTS),
+    BugClass("kernel: Jacobian ∂ė_x/∂e_θ sign", KER, "Mi[0, 2] = -s * sp * Ts",
+             "Mi[0, 2] = s * sp * Ts", RICCATI_TESTS),
+    BugClass("kernel: Jacobian ∂ė_y/∂e_x sign", KER, "Mi[1, 0] = -wd * Ts", "Mi[1, 0] = wd * Ts",
+             RICCATI_TESTS),
+    BugClass("kernel: one squaring too few in the ZOH exponential", KER,
+             "for _ in range(sq):", "for _ in range(sq - 1):", RICCATI_TESTS),
+    BugClass("kernel: RK4's midpoint reference taken at the step's start", KER,
+             "v0, v1, v2 = V[2 * i], V[2 * i + 1], V[2 * i + 2]",
+             "v0, v1, v2 = V[2 * i], V[2 * i], V[2 * i + 2]", RICCATI_TESTS),
+)
+
 
 def apply(cls: BugClass, src: Path) -> None:
     path = src / cls.file
@@ -116,16 +149,25 @@ def run_class(cls: BugClass, work: Path) -> tuple[bool, float]:
     return r.returncode == 1, time.perf_counter() - t0
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    groups = [("bug classes of issue 14", CLASSES), ("numba kernel bugs", NUMBA_CLASSES)]
+    if args == ["--numba"]:
+        groups = groups[1:]
+    elif args:
+        raise SystemExit("usage: python tests/mutation_classes.py [--numba]")
     survived = []
     with tempfile.TemporaryDirectory(prefix="pushmpc-classes-") as tmp:
-        for cls in CLASSES:
-            killed, dt = run_class(cls, Path(tmp))
-            print(f"{'killed  ' if killed else 'SURVIVED'} {dt:5.1f} s  {cls.name}  "
-                  f"<- {', '.join(t.split('::')[-1] for t in cls.tests)}", flush=True)
-            if not killed:
-                survived.append(cls.name)
-    print(f"{len(CLASSES) - len(survived)} of {len(CLASSES)} bug classes killed")
+        for title, classes in groups:
+            lost = 0
+            for cls in classes:
+                killed, dt = run_class(cls, Path(tmp))
+                print(f"{'killed  ' if killed else 'SURVIVED'} {dt:5.1f} s  {cls.name}  "
+                      f"<- {', '.join(t.split('::')[-1] for t in cls.tests)}", flush=True)
+                if not killed:
+                    survived.append(cls.name)
+                    lost += 1
+            print(f"{len(classes) - lost} of {len(classes)} {title} killed", flush=True)
     return 1 if survived else 0
 
 

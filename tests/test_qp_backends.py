@@ -46,7 +46,10 @@ def test_the_iteration_limit_reaches_the_solver(solver: str) -> None:
     ctrl, step = one_step(solver, max_iter=2, qp_tol=tightest(solver))
     assert step.status is Status.FALLBACK_BRAKE        # no previous plan to fall back on
     assert step.solver_status != "solved" and step.plan is None
-    assert 0 < step.iterations <= 2
+    # riccati: its 2 iterations, then its PIQP fallback's 2 (the limit reaches both)
+    assert 0 < step.iterations <= (4 if solver == "riccati" else 2)
+    if solver == "riccati":
+        assert step.solver_status == "max_iter_reached (piqp; riccati: max_iter_reached)"
     sol = ctrl.backend.solve()
     assert not sol.ok and sol.x is None
 

@@ -15,10 +15,10 @@ from test_qp import _compare
 EDGE = 0.5 * (OBJ.size[1] + ROBOT.bumper_width)  # |p_y| at which the box leaves the bumper
 
 
-#: Known limitation (README, "Performance"): the riccati backend does not converge when the contact
-#: line is this short or the package is beside the bumper; the controller then brakes.
-SOLVERS = ["piqp", pytest.param("riccati", marks=pytest.mark.xfail(
-    strict=True, reason="riccati does not converge on a contact line this short"))]
+#: The riccati interior point does not converge when the contact line is this short or the
+#: package is beside the bumper; those steps are solved by its PIQP fallback (README,
+#: "Performance"), so both solvers must pass.
+SOLVERS = ["piqp", "riccati"]
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

@@ -157,5 +157,55 @@ def test_riccati_closed_loop_equals_the_piqp_closed_loop():
 def test_riccati_reports_the_iteration_limit_as_a_failure():
     _, ric = _pair()
     ric.backend.max_iter = 2
+    ric.backend.fallback = False
     st = _saturating_step(ric, 0.0, 1.0)
     assert not st.status.ok and st.solver_status == "max_iter_reached"
+    # with the PIQP fallback (default) PIQP gets the same limit and reports it too
+    _, ric = _pair()
+    ric.backend.max_iter = 2
+    st = _saturating_step(ric, 0.0, 1.0)
+    assert not st.status.ok
+    assert st.solver_status == "max_iter_reached (piqp; riccati: max_iter_reached)"
+
+
+def _spinning_step(ctrl, omega):
+    """The robot still turning at ω when it meets the package: the rigid attachment needs a
+    turning rate the friction cone cannot give, so the pushing slack of the ω row is active."""
+    ctrl.reset(v=0.05, omega=omega)
+    ctrl._u_prev = np.zeros(2)
+    return ctrl.step(_measurement(ctrl, 4.0, np.array([0.0, 0.02, 0.05, 0.0, 0.0]), 0.03))
+
+
+@pytest.mark.parametrize("omega", [0.6, -0.6])
+def test_where_riccati_does_not_converge_the_step_is_solved_by_piqp(omega):
+    piqp_ctrl, ric_ctrl = _pair()
+    ref = _spinning_step(piqp_ctrl, omega)
+    assert ref.status.ok and ref.iterations < 50
+    # the case is the one named: the ω row's slack carries the turn, with its sign
+    sp, sm = piqp_ctrl._x_prev[piqp_ctrl._isp][:, 1], piqp_ctrl._x_prev[piqp_ctrl._ism][:, 1]
+    assert (sp if omega > 0 else sm).max() > 0.1 and (sm if omega > 0 else sp).max() < 1e-6
+    st = _spinning_step(ric_ctrl, omega)
+    assert st.status.ok and st.solver_status == "solved (piqp; riccati: max_iter_reached)"
+    assert st.iterations == 100 + ref.iterations  # the cap, then PIQP's own count
+    assert max(abs(st.inputs[0] - ref.inputs[0]), abs(st.inputs[1] - ref.inputs[1])) <= 1e-8
+    # without the fallback the riccati step fails and the controller brakes
+    _, bare = _pair()
+    bare.backend.fallback = False
+    assert not _spinning_step(bare, omega).status.ok
+
+
+@pytest.mark.parametrize("constraint", [True, False])
+def test_the_sparse_form_filled_from_the_stage_blocks_is_the_controllers_own(constraint):
+    """What the fallback hands PIQP: the sparse QP filled from the blocks riccati was given
+    equals the one the NumPy path fills for the same step (the kernels agree to 1e-12)."""
+    piqp_ctrl, ric_ctrl = _pair(constraint=constraint)
+    _saturating_step(piqp_ctrl, 0.04, 1.0)
+    _saturating_step(ric_ctrl, 0.04, 1.0)
+    q, Ax, beq, lo, hi = ric_ctrl.backend.sparse_data()
+    q_ref = piqp_ctrl._q0.copy()
+    q_ref[piqp_ctrl._iu[0]] = -2.0 * (piqp_ctrl._Rdu @ np.array([0.2, -0.6]))  # u before it
+    np.testing.assert_array_equal(q, q_ref)
+    np.testing.assert_allclose(Ax, piqp_ctrl._Aeq_data, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(beq, piqp_ctrl._beq, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(lo, piqp_ctrl._rate_lo)
+    np.testing.assert_array_equal(hi, piqp_ctrl._rate_hi)
