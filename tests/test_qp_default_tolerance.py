@@ -1,7 +1,6 @@
-"""At the default QP tolerance (1e-6) the default backend, PIQP, still agrees with the exact QP
-(the dense oracle) on the whole planned input sequence to 5e-5 (measured: ≤ 4e-6 here; with
-its relative duality gap held only to the tolerance it drifts to 1e-4–2e-4, and Clarabel at
-its default gap tolerances is 6e-5–8e-5 off)."""
+"""At the default QP tolerance (1e-6) the default backend (riccati since issue 12) still agrees
+with the exact QP (the dense oracle) on the whole planned input sequence to 5e-5; PIQP at the
+same tolerance: tests/test_qp_piqp_duality_gap.py."""
 
 from __future__ import annotations
 
@@ -14,7 +13,7 @@ from test_controller import LINE, T_LINE, V_NOM, controller, displaced, path
 
 
 @pytest.mark.parametrize("e0", [[0.02, 0.08, -0.05, 0.01, 0.0], [0.05, -0.1, 0.1, 0.02, 0.05]])
-def test_piqps_plan_at_the_default_tolerance_is_the_exact_qps(e0: list) -> None:
+def test_the_default_backends_plan_at_the_default_tolerance_is_the_exact_qps(e0: list) -> None:
     ctrl = controller(path(LINE))
     assert ctrl.settings.qp_tol == 1e-6
     robot, obj, cmd = displaced(ctrl.reference, T_LINE, np.array(e0), 0.04)
