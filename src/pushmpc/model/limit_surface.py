@@ -142,8 +142,9 @@ def couple_centre(points: ArrayLike, weights: ArrayLike,
 
     With ``ρ = 0`` this is the weighted geometric median and ``μ m g`` times the minimum is the
     pure-couple breakaway torque (the box turns about ``c``, where the friction forces cancel).
-    The cost is convex: damped Newton iterations from the centre of pressure; every support
-    point is also tried as a candidate (the median of point loads can sit on one of them).
+    The cost is convex: damped Newton iterations from the centre of pressure; then the support
+    points nearest the result (all of them, up to 16) are tried as candidates: the median of
+    point loads can sit on one of them, a cusp of the cost where Newton steps stall nearby.
     """
     P = np.asarray(points, dtype=float)
     w = np.asarray(weights, dtype=float)
@@ -167,7 +168,7 @@ def couple_centre(points: ArrayLike, weights: ArrayLike,
                       [-q3 @ (rx * ry), q.sum() - q3 @ (ry * ry)]])
         try:
             step = np.linalg.solve(H + 1e-12 * np.trace(H) * np.eye(2), g)
-        except np.linalg.LinAlgError:  # pragma: no cover - H is positive semi-definite
+        except np.linalg.LinAlgError:  # H singular to rounding (e.g. subnormal weights)
             break
         if float(np.hypot(*step)) < tol:
             break
@@ -179,10 +180,10 @@ def couple_centre(points: ArrayLike, weights: ArrayLike,
             break
         c, d, f = c - t * step, d_new, f_new
     best, best_cost = c, f
-    if len(w) <= 16:
-        for p in P:
-            if (pc := float(w @ dist(p))) < best_cost:
-                best, best_cost = p.copy(), pc
+    near = np.argsort(d)[:16] if len(w) > 16 else range(len(w))
+    for k in near:
+        if (pc := float(w @ dist(P[k]))) < best_cost:
+            best, best_cost = P[k].copy(), pc
     return np.asarray(best), best_cost
 
 
