@@ -67,6 +67,9 @@ def test_a_grid_is_returned_as_float_rows_and_its_limits_are_exact() -> None:
         with pytest.raises(ValueError, match=rf"^object\.pressure_grid\{where[:3]}\{where[3:]}: "
                                              "expected a finite number"):
             check_pressure((L, W), "uniform", pressure_grid=[[1.0, bad]])
+    with pytest.raises(ValueError, match=r"^object\.pressure_grid\[1\]: has 1 values, row 0 has "
+                                         r"2; the grid must be rectangular$"):
+        check_pressure((L, W), "uniform", pressure_grid=[[1.0, 2.0], [1.0]])
     with pytest.raises(ValueError, match=r"^object\.pressure_grid\[1\]: expected a non-empty"):
         check_pressure((L, W), "uniform", pressure_grid=[[1.0], []])
 
@@ -83,6 +86,7 @@ def test_a_grid_sets_its_own_centre_and_replaces_only_the_uniform_pressure() -> 
 
 
 @pytest.mark.parametrize(("size", "field"), [((0.0, 0.3), "object.size"),
+                                             ((0.3, 0.0), "object.size"),
                                              ((0.3, -0.1), "object.size")])
 def test_a_distribution_needs_a_footprint(size, field) -> None:
     with pytest.raises(ValueError, match=rf"^{field}: both sides must be > 0"):

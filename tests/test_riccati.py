@@ -89,7 +89,7 @@ def test_riccati_backend_solves_the_same_sparse_qp_as_piqp(py_obj, sign, constra
     be = RiccatiBackend(piqp_ctrl.qp, 1e-6, 200, ric_ctrl.backend.layout)
     be.update(q, piqp_ctrl._Aeq_data, piqp_ctrl._beq, piqp_ctrl._rate_lo, piqp_ctrl._rate_hi)
     sol = be.solve()
-    assert sol.ok, sol.status
+    assert sol.ok and sol.status == "solved", sol.status  # riccati itself, not its fallback
     x = sol.x
     assert abs(x[0] - x_ref[0]) <= 1e-4 and abs(x[1] - x_ref[1]) <= 1e-4
     # the same optimum: objective and feasibility
@@ -194,11 +194,14 @@ def test_where_riccati_does_not_converge_the_step_is_solved_by_piqp(omega):
     assert not _spinning_step(bare, omega).status.ok
 
 
+@pytest.mark.parametrize("horizon", [2, 20])
 @pytest.mark.parametrize("constraint", [True, False])
-def test_the_sparse_form_filled_from_the_stage_blocks_is_the_controllers_own(constraint):
+def test_the_sparse_form_filled_from_the_stage_blocks_is_the_controllers_own(constraint,
+                                                                            horizon):
     """What the fallback hands PIQP: the sparse QP filled from the blocks riccati was given
-    equals the one the NumPy path fills for the same step (the kernels agree to 1e-12)."""
-    piqp_ctrl, ric_ctrl = _pair(constraint=constraint)
+    equals the one the NumPy path fills for the same step (the kernels agree to 1e-12); and
+    the blocks read back from that sparse form solve to the same plan (riccati itself)."""
+    piqp_ctrl, ric_ctrl = _pair(horizon=horizon, constraint=constraint)
     _saturating_step(piqp_ctrl, 0.04, 1.0)
     _saturating_step(ric_ctrl, 0.04, 1.0)
     q, Ax, beq, lo, hi = ric_ctrl.backend.sparse_data()
@@ -209,3 +212,50 @@ def test_the_sparse_form_filled_from_the_stage_blocks_is_the_controllers_own(con
     np.testing.assert_allclose(beq, piqp_ctrl._beq, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(lo, piqp_ctrl._rate_lo)
     np.testing.assert_array_equal(hi, piqp_ctrl._rate_hi)
+    back = RiccatiBackend(piqp_ctrl.qp, 1e-6, 200, ric_ctrl.backend.layout, fallback=False)
+    back.update(q, Ax, beq, lo, hi)
+    sol = back.solve()
+    assert sol.status == "solved"
+    np.testing.assert_allclose(sol.x, ric_ctrl._x_prev, rtol=0, atol=1e-6)
+
+
+def test_a_warm_start_at_the_solution_saves_iterations_and_keeps_it():
+    _, ric = _pair()
+    _saturating_step(ric, 0.04, 1.0)
+    be, x = ric.backend, ric._x_prev.copy()
+    cold, warm = be.solve(None), be.solve(x)
+    assert cold.status == warm.status == "solved"
+    assert warm.iterations < cold.iterations
+    np.testing.assert_allclose(warm.x, cold.x, rtol=0, atol=1e-5)
+
+
+def test_without_the_fallback_a_slow_solve_runs_to_max_iter_and_a_failure_has_no_x():
+    """fallback=False: riccati alone, up to max_iter (a QP it solves in hundreds of iterations is
+    solved, not cut at the fallback's cap), and a failed solve returns no solution."""
+    sc = line_scenario(0.2, "quasistatic")
+    ctrl = make_controller(sc.with_(controller=replace(
+        sc.controller, horizon=20, solver="riccati", slack_weight=1e3)))
+    ctrl.backend.fallback = False
+    st = _spinning_step(ctrl, 0.3)
+    assert st.status.ok and st.solver_status == "solved" and st.iterations > 100
+    ctrl.backend.max_iter = 50
+    sol = ctrl.backend.solve()
+    assert not sol.ok and sol.status == "max_iter_reached" and sol.x is None
+
+
+def test_riccati_refuses_what_it_cannot_do_in_one_line():
+    sc = line_scenario(0.2, "quasistatic")
+    ctrl = make_controller(sc)
+    with pytest.raises(ValueError, match=r'^controller\.qp_tol: the riccati solver reaches at '
+                                         r'most 1e-08 \(got 1e-09\); use solver = "piqp" for a '
+                                         r"tighter tolerance$"):
+        RiccatiBackend(ctrl.qp, 1e-9, 100, ctrl.backend.layout)
+    be, p = ctrl.backend, ctrl.horizon
+    blocks = (np.zeros((p, 5, 5)), np.zeros((p, 5, 2)), np.zeros((p, 5)), np.zeros(5),
+              np.zeros(2))
+    for W, bp in ((None, np.zeros((p, 3))), (np.zeros((3, 4)), None), (None, None)):
+        with pytest.raises(ValueError, match=r"^W, bp: the pushing rows are required with the "
+                                             r"constraint on$"):
+            be.update_stages(*blocks, W=W, bp=bp)
+    be.update_stages(*blocks, W=np.zeros((3, 4)), bp=np.zeros((p, 3)))
+    assert be.py == 0.0  # the default: a package centred on the bumper
