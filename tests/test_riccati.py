@@ -64,9 +64,9 @@ def _pair(horizon=20, constraint=True, **controller):
             for s in ("piqp", "riccati")]
 
 
-def _saturating_step(ctrl, py_obj, sign):
+def _saturating_step(ctrl, py_obj, sign, omega=0.0):
     # a large error: the rate limits and |a| ≤ a_max bind; the last input is not zero
-    ctrl.reset(v=0.1, omega=0.0)
+    ctrl.reset(v=0.1, omega=omega)
     ctrl._u_prev = np.array([0.2 * sign, -0.6 * sign])
     e0 = np.array([-0.3 * sign, 0.25 * sign, 0.2 * sign, -0.05, 0.1 * sign])
     return ctrl.step(_measurement(ctrl, 4.0, e0, py_obj))
@@ -202,8 +202,10 @@ def test_the_sparse_form_filled_from_the_stage_blocks_is_the_controllers_own(con
     equals the one the NumPy path fills for the same step (the kernels agree to 1e-12); and
     the blocks read back from that sparse form solve to the same plan (riccati itself)."""
     piqp_ctrl, ric_ctrl = _pair(horizon=horizon, constraint=constraint)
-    _saturating_step(piqp_ctrl, 0.04, 1.0)
-    _saturating_step(ric_ctrl, 0.04, 1.0)
+    # turning (e_ω ≠ 0): the stages' linearizations differ, A_0 ≠ A_1
+    _saturating_step(piqp_ctrl, 0.04, 1.0, omega=0.05)
+    _saturating_step(ric_ctrl, 0.04, 1.0, omega=0.05)
+    assert np.abs(ric_ctrl.backend.Ad[0] - ric_ctrl.backend.Ad[1]).max() > 1e-4
     q, Ax, beq, lo, hi = ric_ctrl.backend.sparse_data()
     q_ref = piqp_ctrl._q0.copy()
     q_ref[piqp_ctrl._iu[0]] = -2.0 * (piqp_ctrl._Rdu @ np.array([0.2, -0.6]))  # u before it
