@@ -208,6 +208,38 @@ def test_a_sweep_killed_with_sigkill_resumes_without_losing_or_duplicating(sweep
     assert_same(ledger(out), oracle)
 
 
+def test_ctrl_c_stops_a_sweep_in_one_line_and_keeps_its_ledger(sweep_file, oracle, tmp_path):
+    """Ctrl-C reaches the terminal's whole process group, the workers included: the command
+    says in one line where the finished runs are, exits 130, no worker prints a traceback or
+    stays behind, and every committed row is whole."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "pushmpc.cli", "sweep", str(sweep_file), "--out", str(out),
+           "--workers", "2"]
+    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while _count(out) < 2 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+        children = psutil.Process(proc.pid).children(recursive=True)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (
+        f"pushmpc: interrupted; the finished runs are in {out / 'results.sqlite'}: run the "
+        "same command again to resume")
+    assert "Traceback" not in err
+    _, alive = psutil.wait_procs(children, timeout=20)
+    for p in alive:
+        p.kill()
+    assert not alive
+    rows = ledger(out)
+    assert len(rows) >= 2 and all(r == oracle[k] for k, r in rows.items())
+
+
 # ----------------------------------------------------------------------------- dask scheduler
 def test_dask_scheduler_and_worker_processes_give_the_same_ledger(sweep_file, oracle,
                                                                    tmp_path):

@@ -53,6 +53,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepRuntimeError as exc:
         print(f"pushmpc: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (pushmpc.cli.Terminated)
+        term = type(exc).__name__ == "Terminated"
+        print(f"pushmpc: {'terminated by SIGTERM' if term else 'interrupted'}; the finished "
+              f"runs are in {out / 'results.sqlite'}: run the same command again to resume",
+              file=sys.stderr)
+        return 143 if term else 130
     c = res.counts
     print(f"{sweep.name}: {res.total} runs, {res.skipped} already in the ledger; this call: "
           f"{c['completed']} completed, {c['error']} error, {c['failed']} failed "

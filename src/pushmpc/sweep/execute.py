@@ -76,6 +76,22 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _ignore_sigint_plugin() -> Any:
+    """Worker plugin of the local cluster: SIGINT ignored in the worker process (its event loop
+    runs in the process's main thread, where signal handlers are set)."""
+    from distributed import WorkerPlugin
+
+    class IgnoreSigint(WorkerPlugin):  # type: ignore[misc]
+        def setup(self, worker: Any) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreSigint()
+
+
 @contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: on a new local cluster of ``workers`` processes (one thread
@@ -100,6 +116,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                                env=BLAS_ENV, silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
+        # Ctrl-C reaches the whole process group: the local workers leave it to the client,
+        # which closes them, instead of each printing its own KeyboardInterrupt traceback
+        client.register_plugin(_ignore_sigint_plugin(), name="pushmpc-ignore-sigint")
         try:
             yield client
         finally:
