@@ -374,6 +374,23 @@ def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
     assert run_key(load_scenario(again), run.seed) == run.key
 
 
+def test_an_unreadable_sweep_file_is_one_line_naming_it(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b'scenario = "x.toml"\n\xff\xfe\n')
+    with pytest.raises(SweepError, match=r"bad\.toml: not UTF-8 text \(byte 0xff on line 2\); "
+                                         r"save the sweep file as UTF-8$"):
+        load_sweep(bad)
+    with pytest.raises(SweepError, match=r"^cannot read sweep file .*: a folder \(a sweep is a "
+                                         r"\.toml file\)$"):
+        load_sweep(tmp_path)
+    with pytest.raises(SweepError, match=r"^cannot read sweep file .*nope\.toml: No such file"):
+        load_sweep(tmp_path / "nope.toml")
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(SweepError, match="invalid TOML"):
+        load_sweep(deep)
+
+
 def test_the_shipped_example_sweep_is_valid():
     sw = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweep_line.toml")
     runs = sw.runs()

@@ -443,7 +443,7 @@ def load_scenario(path: str | Path) -> Scenario:
     Every failure is a one-line :class:`ScenarioError`.
     """
     p = Path(path)
-    text = _read_text(p)
+    text = read_text_file(p)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -454,25 +454,27 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_dict(data)
 
 
-def _read_text(p: Path) -> str:
+def read_text_file(p: Path, kind: str = "scenario") -> str:
+    """The UTF-8 text of a small regular file, or a one-line :class:`ScenarioError` naming it
+    (missing, a folder or a FIFO, too large, not UTF-8); ``kind`` names the file in messages."""
     text = str(p)
     shown = text if text.isprintable() and len(text) <= 300 else ascii(text[:300])
-    where = f"cannot read scenario file {shown}"
+    where = f"cannot read {kind} file {shown}"
     try:
         st = os.stat(p)
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
         raise ScenarioError(f"{where}: {getattr(exc, 'strerror', None) or exc}") from None
     if not stat.S_ISREG(st.st_mode):
-        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-        raise ScenarioError(f"{where}: {kind} (a scenario is a .toml file)")
+        what = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise ScenarioError(f"{where}: {what} (a {kind} is a .toml file)")
     if st.st_size > MAX_FILE_BYTES:
         raise ScenarioError(f"{where}: {st.st_size} bytes, more than the {MAX_FILE_BYTES} "
-                            "allowed for a scenario file")
+                            f"allowed for a {kind} file")
     try:  # O_NONBLOCK: if the path was swapped for a FIFO since the stat, do not wait on it
         fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
         with os.fdopen(fd, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
-                raise ScenarioError(f"{where}: not a regular file (a scenario is a .toml file)")
+                raise ScenarioError(f"{where}: not a regular file (a {kind} is a .toml file)")
             blob = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(f"{where}: {exc.strerror}") from None
@@ -483,4 +485,4 @@ def _read_text(p: Path) -> str:
     except UnicodeDecodeError as exc:
         line = blob.count(b"\n", 0, exc.start) + 1
         raise ScenarioError(f"{p}: not UTF-8 text (byte 0x{blob[exc.start]:02x} on line {line}); "
-                            "save the scenario file as UTF-8") from None
+                            f"save the {kind} file as UTF-8") from None

@@ -32,7 +32,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pushmpc.scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
+from pushmpc.scenario import (
+    Scenario,
+    ScenarioError,
+    load_scenario,
+    read_text_file,
+    scenario_from_dict,
+)
 
 __all__ = [
     "DEFAULT_SUCCESS",
@@ -457,11 +463,14 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep TOML file."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SweepError(f"cannot read sweep file {p}: {exc.strerror}") from None
+        text = read_text_file(p, "sweep")
+    except ScenarioError as exc:
+        raise SweepError(str(exc)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{p}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise SweepError(f"{p}: invalid TOML for a sweep: tables or arrays nested too "
+                         "deeply") from None
     return sweep_from_dict(data, p.parent, source=str(p))
