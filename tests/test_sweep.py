@@ -391,6 +391,25 @@ def test_an_unreadable_sweep_file_is_one_line_naming_it(tmp_path):
         load_sweep(deep)
 
 
+def test_a_folder_of_the_users_own_files_is_refused_as_out_and_kept(tmp_path, base):
+    from pushmpc.sweep import run_sweep
+
+    sw = load_sweep(make(tmp_path, "seeds = 1\n"))
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "summary.md").write_text("my notes")
+    with pytest.raises(SweepError, match=r"^--out: .*mine is not empty and holds no sweep "
+                                         r"ledger \(results\.sqlite\); choose a new folder"):
+        run_sweep(sw, mine, workers=1, progress=False)
+    assert [p.name for p in mine.iterdir()] == ["summary.md"]
+    assert (mine / "summary.md").read_text() == "my notes"
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    with pytest.raises(SweepError, match=r"^--out: .*afile exists and is not a folder"):
+        run_sweep(sw, afile, workers=1, progress=False)
+    assert afile.read_text() == "x"
+
+
 def test_the_shipped_example_sweep_is_valid():
     sw = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweep_line.toml")
     runs = sw.runs()

@@ -167,6 +167,7 @@ def run_sweep(sweep: Sweep, out: Path | str, *, workers: int | None = None,
         raise SweepError(f"--workers: expected at least 1, got {workers}")
     runs = sweep.runs(plant)  # validates everything before anything is written
     out = Path(out)
+    _check_out(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -190,6 +191,22 @@ def run_sweep(sweep: Sweep, out: Path | str, *, workers: int | None = None,
     finally:
         os.close(lock)
     return outcome
+
+
+def _check_out(out: Path) -> None:
+    """``--out`` is a new or empty folder, or a sweep's (it holds ``results.sqlite``): the
+    reports are rewritten there, so a folder of the user's own files is refused, not mixed."""
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise SweepError(f"--out: {out} exists and is not a folder; choose a new folder")
+    if out.is_dir() and not (out / "results.sqlite").exists():
+        try:
+            others = [e.name for e in out.iterdir() if e.name != ".sweep.lock"]
+        except OSError as exc:
+            raise SweepError(f"--out: cannot read {out}: {exc.strerror}") from None
+        if others:
+            raise SweepError(f"--out: {out} is not empty and holds no sweep ledger "
+                             "(results.sqlite); choose a new folder (a sweep writes "
+                             "summary.md, results.csv and figures into it)")
 
 
 def _execute(runs: list[RunSpec], ledger: Ledger, out: Path, *, workers: int | None,
