@@ -12,17 +12,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from types import FrameType
 from typing import Any, NoReturn
 
 from pushmpc.control.settings import QP_SOLVERS
 from pushmpc.interfaces import TaskFailed
+from pushmpc.interrupts import Terminated, signals_raise
 from pushmpc.outfolder import OutputError, OutputFolder, default_out
 from pushmpc.scenario import ScenarioError, check_scenario, load_scenario
 
@@ -36,10 +33,6 @@ BENCH_HORIZONS = (2, 500)
 
 class UsageError(Exception):
     """Bad command-line input (exit code 2)."""
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised like Ctrl-C so that every cleanup that handles SIGINT handles it too."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -242,30 +235,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-@contextmanager
-def _sigterm_raises() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (once) while the command runs, so the temporary
-    output folder is removed as for Ctrl-C."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    fired = False
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        nonlocal fired
-        if not fired:  # a second SIGTERM while cleaning up is ignored
-            fired = True
-            raise Terminated()
-
-    old = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
 def _say(text: str) -> None:
     print(f"pushmpc: {_one_line(text)}", file=sys.stderr)
 
@@ -274,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     """The ``pushmpc`` command; returns the exit code (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
-    with _sigterm_raises():
+    with signals_raise():
         try:
             args = build_parser().parse_args(argv)
             return int(args.func(args))

@@ -33,6 +33,8 @@ from collections.abc import Iterator
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from pushmpc.interrupts import raise_pending
+
 __all__ = ["MANIFEST", "OutputError", "OutputFolder", "default_out", "slug"]
 
 #: Written into every output folder: which files pushmpc wrote there, with their SHA-256.
@@ -264,6 +266,7 @@ class OutputFolder:
         """Write the manifest and move the outputs into place (signals held meanwhile)."""
         tmp = self.tmp
         assert tmp is not None, "commit() outside the with block"
+        raise_pending()  # an interrupt swallowed by a C callback: no output, as for any other
         with signals_blocked():
             files = [f for f in _tree_files(tmp) if f != MANIFEST]
             manifest = {"written_by": "pushmpc", "command": self.command,

@@ -39,6 +39,7 @@ from pushmpc.control.mpc import LTVMPC
 from pushmpc.experiments.metrics import CONTACT_GAP_TOL, phase_summaries, summarize
 from pushmpc.geometry import bumper_gap, pose_ahead, relative_pose
 from pushmpc.interfaces import ControlStep, Measurement, Plant, Policy, TaskFailed
+from pushmpc.interrupts import raise_pending
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
 from pushmpc.planning.footprint import robot_footprint
@@ -377,6 +378,7 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
         if shoves is not None:
             meas = shoves.apply(plant, meas)
         for k in range(n):
+            raise_pending()  # a Ctrl-C/SIGTERM swallowed inside a C callback (numba's cache)
             seen = channel(meas) if channel is not None else meas
             world.attach(policy)
             step = policy.step(seen)

@@ -35,6 +35,7 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run (or resume) a sweep, or export one of its runs."""
+    from pushmpc.interrupts import Terminated
     from pushmpc.sweep.execute import SweepRuntimeError, run_sweep
     from pushmpc.sweep.spec import load_sweep
 
@@ -53,8 +54,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepRuntimeError as exc:
         print(f"pushmpc: error: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (pushmpc.cli.Terminated)
-        term = type(exc).__name__ == "Terminated"
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated)
+        term = isinstance(exc, Terminated)
         print(f"pushmpc: {'terminated by SIGTERM' if term else 'interrupted'}; the finished "
               f"runs are in {out / 'results.sqlite'}: run the same command again to resume",
               file=sys.stderr)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pushmpc.interrupts import raise_pending
 from pushmpc.sweep.ledger import Ledger, lock_folder, now_utc
 from pushmpc.sweep.spec import RunSpec, Sweep, SweepError, canonical_json
 
@@ -273,6 +274,7 @@ def _execute(runs: list[RunSpec], ledger: Ledger, out: Path, *, workers: int | N
                 n_done += 1
                 eta = (time.perf_counter() - t1) / n_done * (len(todo) - n_done)
                 bar.advance(f"{bad} failed" + ("" if bar.tty else f", ETA {eta:.0f} s"))
+                raise_pending()  # an interrupt a C callback swallowed stops here, rows kept
         finally:
             bar.close()
             outcome.loop_s = time.perf_counter() - t1
