@@ -370,8 +370,28 @@ def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
         led.record({"key": run.key, "seed": run.seed, "status": "completed",
                     "scenario": canonical_json(run.raw)})
     edited = load_sweep(make(tmp_path, "seeds = [9]\n"))
+    path.unlink()
     again = export_run(edited, run.key[:6], tmp_path / "out")
     assert run_key(load_scenario(again), run.seed) == run.key
+
+
+def test_export_never_replaces_a_file_the_user_edited(tmp_path, base):
+    """--export KEY wrote over DIR/KEY.toml: a user's edits of an earlier export were lost."""
+    sw = load_sweep(make(tmp_path, "seeds = 2\n"))
+    run = sw.runs()[1]
+    path = export_run(sw, run.key, tmp_path / "out")
+    first = path.read_text()
+    assert export_run(sw, run.key, tmp_path / "out") == path  # the same export again: fine
+    path.write_text(first.replace("seed = 1", "seed = 7"))
+    with pytest.raises(SweepError, match=r"^--export: .*\.toml exists and is not run "
+                                         r"[0-9a-f]+'s scenario as exported .*it is kept"):
+        export_run(sw, run.key, tmp_path / "out")
+    assert "seed = 7" in path.read_text()
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    with pytest.raises(SweepError, match=r"^--export: cannot write .*afile"):
+        export_run(sw, run.key, afile)
+    assert afile.read_text() == "x"
 
 
 def test_an_unreadable_sweep_file_is_one_line_naming_it(tmp_path):

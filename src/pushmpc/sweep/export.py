@@ -67,7 +67,9 @@ def to_toml(data: dict[str, Any], header: str = "") -> str:
 
 def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> Path:
     """Write the run of ``sweep`` whose key starts with ``key`` to ``out/<key>.toml``; a key
-    not in the sweep file is looked up in ``out/results.sqlite``."""
+    not in the sweep file is looked up in ``out/results.sqlite``. An existing ``<key>.toml``
+    is never replaced: the same export again returns it, a different (edited) file is a
+    :class:`SweepError`."""
     try:
         run = sweep.find(key, plant)
     except SweepError:
@@ -79,9 +81,27 @@ def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> P
               f"base scenario {sweep.scenario_path}.\n"
               + "\n".join(f"{p} = {json.dumps(v)}" for p, v in run.params.items())
               + f"\nRun it alone with: pushmpc run {out / (run.key + '.toml')}")
-    out.mkdir(parents=True, exist_ok=True)
     path = out / f"{run.key}.toml"
-    path.write_text(to_toml(run.raw, header))
+    text = to_toml(run.raw, header)
+    if path.is_file() and not path.is_symlink():
+        try:
+            same = path.read_text(encoding="utf-8") == text
+        except (OSError, UnicodeDecodeError):
+            same = False
+        if same:
+            return path  # exported before and unchanged
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--export: cannot write {path}: {out} is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with path.open("x", encoding="utf-8") as fh:  # never replaces a file
+            fh.write(text)
+    except FileExistsError:
+        raise SweepError(f"--export: {path} exists and is not run {run.key}'s scenario as "
+                         "exported (edited since?); it is kept: move it away to export "
+                         "again") from None
+    except OSError as exc:
+        raise SweepError(f"--export: cannot write {path}: {exc.strerror or exc}") from None
     return path
 
 
