@@ -7,12 +7,15 @@ import json
 import math
 import os
 import sqlite3
+import struct
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pushmpc.cli import main
 from pushmpc.scenario import load_scenario, scenario_from_dict
@@ -353,6 +356,35 @@ def test_to_toml_round_trips_bit_for_bit():
     assert tomllib.loads(to_toml(data, "header\nline two")) == data
 
 
+def _same(a, b) -> bool:
+    """Equal with the types (bool is not int) and floats bit for bit (-0.0 is not 0.0)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return struct.pack("<d", a) == struct.pack("<d", b)
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+_TEXT = st.text(st.characters(exclude_categories=("Cs",)), max_size=6)  # any encodable text
+_SCALARS = (st.booleans() | st.integers(-2**63, 2**63 - 1)
+            | st.floats(allow_nan=False, allow_infinity=False) | _TEXT)
+_DATA = st.recursive(_SCALARS, lambda inner: st.lists(inner, max_size=3)
+                     | st.dictionaries(_TEXT, inner, max_size=3), max_leaves=12)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(st.dictionaries(_TEXT, _DATA, max_size=4), st.text(max_size=20))
+def test_to_toml_round_trips_any_toml_data(data, header):
+    """An independent reader (tomllib) gives back every document: any key (dots, quotes,
+    emoji, control characters), strings outside the BMP, DEL, nested tables and arrays of
+    tables, mixed arrays; any header text as comments."""
+    assert _same(tomllib.loads(to_toml(data, header)), data)
+
+
 def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
     sw = load_sweep(make(tmp_path, 'seeds = 2\n[grid]\n"task.initial_error[1]" = [0.0, 0.1]\n'
                                    '[random]\n"object.mu_pusher" = { uniform = [0.2, 0.4] }\n'))
@@ -362,7 +394,10 @@ def test_export_writes_a_scenario_with_the_runs_key(tmp_path, base):
     sc = load_scenario(path)
     assert run_key(sc, run.seed) == run.key
     assert sc.object.mu_pusher == run.params["object.mu_pusher"]
-    assert path.read_text().startswith(f"# Run {run.key} (seed 1)")
+    text = path.read_text()
+    assert text.startswith(f"# Run {run.key} (seed 1)")
+    # written as a person would: tables and arrays of tables, not one line of inline tables
+    assert "\n[task]\n" in text and "\n[[task.segments]]\nkind = \"line\"\n" in text
     with pytest.raises(SweepError, match="matches 0 runs"):
         export_run(sw, "ffffffffff", tmp_path / "out")
     # a run that an edited sweep file no longer has is found in the ledger
@@ -387,11 +422,51 @@ def test_export_never_replaces_a_file_the_user_edited(tmp_path, base):
                                          r"[0-9a-f]+'s scenario as exported .*it is kept"):
         export_run(sw, run.key, tmp_path / "out")
     assert "seed = 7" in path.read_text()
+    path.write_bytes(b"\xff not UTF-8")  # unreadable as text: kept too
+    with pytest.raises(SweepError, match="it is kept"):
+        export_run(sw, run.key, tmp_path / "out")
+    assert path.read_bytes() == b"\xff not UTF-8"
     afile = tmp_path / "afile"
     afile.write_text("x")
-    with pytest.raises(SweepError, match=r"^--export: cannot write .*afile"):
+    with pytest.raises(SweepError, match=r"^--export: cannot write .*afile.*: .*afile is not a "
+                                         r"folder$"):
         export_run(sw, run.key, afile)
     assert afile.read_text() == "x"
+    with pytest.raises(SweepError, match=r"^--export: cannot write .*: File name too long$"):
+        export_run(sw, run.key, tmp_path / ("n" * 300))
+
+
+def test_export_header_prefixes_plant_and_new_folders(tmp_path, base):
+    """The header names the sweep file, each swept value and the command; a 4-digit prefix in
+    either case is enough (sweep file or ledger); ``--plant`` exports that plant's run; the
+    output folder is created with its parents."""
+    sw = load_sweep(make(tmp_path, 'seeds = 2\n[grid]\n"object.mass" = [1.5, 2.5]\n[random]\n'
+                                   '"object.mu_pusher" = { uniform = [0.2, 0.4] }\n'))
+    run = sw.runs(plant="mujoco")[3]
+    mu = run.params["object.mu_pusher"]
+    assert run.key not in {r.key for r in sw.runs()}  # the plant is part of the key
+    out = tmp_path / "a" / "b#1?%20"  # characters a sqlite URI would misread
+    path = export_run(sw, run.key[:4].upper(), out, plant="mujoco")
+    text = path.read_text()
+    head = [line for line in text.splitlines() if line.startswith("#")]
+    assert head == [f"# Run {run.key} (seed 1) of the sweep {sw.source}; base scenario "
+                    f"{sw.scenario_path}.", "# object.mass = 2.5", f"# object.mu_pusher = {mu!r}",
+                    f"# Run it alone with: pushmpc run {path}"]
+    assert tomllib.loads(text)["plant"] == "mujoco" and path.parent == out
+    with Ledger(out / "results.sqlite") as led:
+        led.record({"key": run.key, "seed": run.seed, "status": "completed",
+                    "scenario": canonical_json(run.raw)})
+    path.unlink()
+    other = load_sweep(make(tmp_path, "seeds = [9]\n"))
+    again = export_run(other, run.key[:4].upper(), out)  # not in this sweep file: the ledger's
+    assert again == path and tomllib.loads(again.read_text())["plant"] == "mujoco"
+    assert again.read_text().startswith(f"# Run {run.key} (seed 1) of the sweep {other.source}")
+    with pytest.raises(SweepError, match="at least 4 digits"):
+        export_run(other, run.key[:3], out)
+    (out / "results.sqlite").write_bytes(b"not a database" * 100)
+    with pytest.raises(SweepError, match=r"^--export: cannot read the ledger .*results\.sqlite: "
+                                         r"file is not a database$"):
+        export_run(other, run.key[:4], out)
 
 
 def test_an_unreadable_sweep_file_is_one_line_naming_it(tmp_path):

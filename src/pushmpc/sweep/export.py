@@ -15,8 +15,22 @@ __all__ = ["export_run", "to_toml"]
 _BARE = re.compile(r"[A-Za-z0-9_-]+")
 
 
+#: TOML's short escapes; the other control characters (U+0000-U+001F, U+007F) are \uXXXX and
+#: everything else is written as itself (TOML files are UTF-8; JSON's \ud83d\ude00 surrogate
+#: pairs are not valid TOML).
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
+            "\r": "\\r"}
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def _string(text: str) -> str:
+    """``text`` as a TOML basic string."""
+    return '"' + "".join(_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _CONTROL.match(c) else c)
+                         for c in text) + '"'
+
+
 def _key(name: str) -> str:
-    return name if _BARE.fullmatch(name) else json.dumps(name)
+    return name if _BARE.fullmatch(name) else _string(name)
 
 
 def _value(v: Any) -> str:
@@ -29,7 +43,7 @@ def _value(v: Any) -> str:
             raise ValueError(f"TOML cannot hold {v!r} here")
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v)  # a TOML basic string: JSON's escapes are TOML's
+        return _string(v)
     if isinstance(v, list):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     if isinstance(v, dict):
@@ -60,7 +74,7 @@ def _table(lines: list[str], data: dict[str, Any], prefix: str) -> None:
 def to_toml(data: dict[str, Any], header: str = "") -> str:
     """Scenario data (as parsed from TOML) written back as TOML: top-level values, then tables
     and arrays of tables; floats by ``repr``, so every value reads back bit for bit."""
-    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    lines = [f"# {_CONTROL.sub('?', line)}" if line else "#" for line in header.splitlines()]
     _table(lines, data, "")
     return "\n".join(lines).lstrip("\n") + "\n"
 
@@ -83,16 +97,11 @@ def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> P
               + f"\nRun it alone with: pushmpc run {out / (run.key + '.toml')}")
     path = out / f"{run.key}.toml"
     text = to_toml(run.raw, header)
-    if path.is_file() and not path.is_symlink():
-        try:
-            same = path.read_text(encoding="utf-8") == text
-        except (OSError, UnicodeDecodeError):
-            same = False
-        if same:
-            return path  # exported before and unchanged
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--export: cannot write {path}: {out} is not a folder")
+    if _holds(path, text):
+        return path  # exported before and unchanged
     try:
+        if out.exists() and not out.is_dir():
+            raise SweepError(f"--export: cannot write {path}: {out} is not a folder")
         out.mkdir(parents=True, exist_ok=True)
         with path.open("x", encoding="utf-8") as fh:  # never replaces a file
             fh.write(text)
@@ -105,18 +114,30 @@ def export_run(sweep: Sweep, key: str, out: Path, plant: str | None = None) -> P
     return path
 
 
+def _holds(path: Path, text: str) -> bool:
+    """``path`` is a file that reads as ``text`` (False if it is missing or unreadable)."""
+    try:
+        return path.read_text(encoding="utf-8") == text
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def _from_ledger(out: Path, key: str) -> RunSpec | None:
-    db = out / "results.sqlite"
-    if len(key) < 4 or not db.exists():
-        return None
     import sqlite3
 
-    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    db = out / "results.sqlite"
     try:
-        hits = con.execute("SELECT key, seed, scenario FROM runs WHERE key LIKE ?",
-                           (key.lower() + "%",)).fetchall()
-    finally:
-        con.close()
+        if len(key) < 4 or not db.is_file():
+            return None
+        # read-only; as_uri() escapes what a URI would misread in the path ("#", "?", "%")
+        con = sqlite3.connect(db.resolve().as_uri() + "?mode=ro", uri=True)
+        try:
+            hits = con.execute("SELECT key, seed, scenario FROM runs WHERE key LIKE ?",
+                               (key.lower() + "%",)).fetchall()
+        finally:
+            con.close()
+    except (OSError, sqlite3.Error) as exc:
+        raise SweepError(f"--export: cannot read the ledger {db}: {exc}") from None
     if len(hits) != 1:
         return None
     k, seed, text = hits[0]
