@@ -1,0 +1,178 @@
+"""The sweep's report, table by table, against independent counts (mutation testing of
+:mod:`pushmpc.sweep.report`): each swept field's groups partition the runs in the documented
+order, each row of ``summary.md`` holds the counts, rate, interval and medians recomputed here,
+labels are exact, and the figures exist for each field (heatmap for a two-field grid)."""
+
+from __future__ import annotations
+
+import math
+import re
+import statistics
+from pathlib import Path
+
+import pytest
+
+from pushmpc.sweep import load_sweep
+from pushmpc.sweep.report import groups, label, summary_markdown, wilson, write_figures
+
+BASE = """
+name = "tiny"
+plant = "quasistatic"
+duration = 2.0
+[task]
+initial_error = [0.02, 0.05, 0.0, 0.0, 0.0]
+[[task.segments]]
+kind = "line"
+length = 0.4
+"""
+
+SWEEP = """
+scenario = "base.toml"
+seeds = 12
+success = { final_position_error_m = 0.01 }
+[grid]
+"object.mass" = [2.5, 1.5]                       # not sorted: the file's order is kept
+"controller.object_feedback" = [true, false]
+[random]
+"sensing.delay_steps" = { choice = [2, 0, 1] }
+"object.mu_pusher" = { uniform = [0.2, 0.4] }
+"task.initial_error" = { scale = [0.5, 1.5] }   # a vector: binned by its first element
+"""
+
+
+@pytest.fixture()
+def sweep(tmp_path: Path):
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "sweep.toml").write_text(SWEEP)
+    return load_sweep(tmp_path / "sweep.toml")
+
+
+def _rows(sweep, n_drop: int = 0):
+    """Rows as the report builds them, with made-up outcomes: the error grows with the run
+    index; every 5th run is an error with no metric; the last ``n_drop`` runs are missing."""
+    rows = []
+    runs = sweep.runs()
+    for i, run in enumerate(runs[:len(runs) - n_drop]):
+        err = 0.002 * (i % 9)  # 0 … 0.016: some above the 0.01 bound
+        row = {"key": run.key, "seed": run.seed, **run.params}
+        if i % 5 == 4:
+            row.update(status="error", error="Boom | pipe", final_position_error_m=None)
+        else:
+            row.update(status="completed", error=None, final_position_error_m=err)
+        row["success"] = int(row["status"] == "completed" and err <= 0.01)
+        rows.append(row)
+    return rows
+
+
+def test_labels_are_exact() -> None:
+    assert [label(v) for v in (True, False, 0.1, 3, "x", [0.5, True, [1, 2.0]])] == \
+        ["true", "false", "0.1", "3", "x", "[0.5, true, [1, 2.0]]"]
+
+
+def test_grid_and_choice_groups_partition_the_runs_in_the_files_order(sweep) -> None:
+    rows = _rows(sweep)
+    for param, order in (("object.mass", ["2.5", "1.5"]),
+                         ("controller.object_feedback", ["true", "false"]),
+                         ("sensing.delay_steps", None)):
+        gs = groups(sweep, rows, param)
+        labels = [g[0] for g in gs]
+        if order is None:  # a choice: the file's order, of the values drawn
+            order = [v for v in ("2", "0", "1") if v in {label(r[param]) for r in rows}]
+        assert labels == order
+        assert sorted(id(r) for g in gs for r in g[2]) == sorted(id(r) for r in rows)
+        for lab, x, part in gs:
+            assert part and all(label(r[param]) == lab for r in part)
+            want = None if lab in ("true", "false") else float(lab)
+            assert x == want and (x is None or type(x) is float)
+
+
+def test_grid_groups_of_a_value_outside_the_file_go_last(sweep) -> None:
+    rows = _rows(sweep)
+    rows[0] = {**rows[0], "object.mass": 9.0}  # e.g. a row of an edited sweep file
+    assert [g[0] for g in groups(sweep, rows, "object.mass")] == ["2.5", "1.5", "9.0"]
+
+
+def test_continuous_fields_are_five_contiguous_quantile_bins(sweep) -> None:
+    rows = _rows(sweep)
+    gs = groups(sweep, rows, "object.mu_pusher")
+    values = sorted(r["object.mu_pusher"] for r in rows)
+    assert len(gs) == 5 and sum(len(g[2]) for g in gs) == len(rows) == 48
+    edges = [(min(r["object.mu_pusher"] for r in g[2]), max(r["object.mu_pusher"] for r in g[2]))
+             for g in gs]
+    # 12 distinct draws (one per seed, 4 grid points each) cut at floor(b·12/5) = 0 2 4 7 9 12
+    assert [len(g[2]) for g in gs] == [8, 8, 12, 8, 12]
+    assert edges[0][0] == values[0] and edges[-1][1] == values[-1]
+    assert all(edges[i][1] < edges[i + 1][0] for i in range(4))  # sorted, disjoint
+    for (lab, x, _), (lo, hi) in zip(gs, edges, strict=True):
+        assert lab == f"{lo:.4g} – {hi:.4g}" and x == pytest.approx(0.5 * (lo + hi), abs=0)
+    vec = groups(sweep, rows, "task.initial_error")
+    assert len(vec) == 5 and all(g[0].endswith(" (first element)") for g in vec)
+    firsts = sorted(r["task.initial_error"][0] for r in rows)
+    assert vec[0][1] == pytest.approx(0.5 * (firsts[0] + firsts[7]), abs=0)  # 2 draws × 4
+    few = [{**r, "object.mu_pusher": [0.3, 0.25][i % 2]} for i, r in enumerate(rows)]
+    gs = groups(sweep, few, "object.mu_pusher")  # ≤ 5 distinct values: one group each
+    assert [(g[0], g[1], len(g[2])) for g in gs] == [("0.25", 0.25, 24), ("0.3", 0.3, 24)]
+
+
+def _table(md: str, param: str) -> list[list[str]]:
+    block = md.split(f"## `{param}`", 1)[1].split("\n## ", 1)[0]
+    return [[c.strip() for c in line.strip("|").split("|")]
+            for line in block.splitlines() if line.startswith("| ") and "---" not in line][1:]
+
+
+def test_summary_rows_hold_the_recomputed_counts_rates_and_medians(sweep, tmp_path) -> None:
+    rows = _rows(sweep, n_drop=2)
+    md = summary_markdown(sweep, rows, len(sweep.runs()), tmp_path / "out", [])
+    k, n = sum(r["success"] for r in rows), len(rows)
+    lo, hi = wilson(k, n)
+    assert f"**{k}/{n} = {100 * k / n:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]**" in md
+    n_err = sum(r["status"] == "error" for r in rows)
+    assert (f"{len(sweep.runs())} runs: {n} in the ledger ({n - n_err} completed, {n_err} error, "
+            "0 failed), 2 not run yet.") in md
+    for param in sweep.parameters:
+        table = _table(md, param)
+        gs = groups(sweep, rows, param)
+        assert [t[0] for t in table] == [g[0] for g in gs]
+        for t, (_, _, part) in zip(table, gs, strict=True):
+            pk = sum(r["success"] for r in part)
+            vals = [r["final_position_error_m"] for r in part
+                    if r["final_position_error_m"] is not None]
+            plo, phi = wilson(pk, len(part))
+            assert t[1:4] == [str(len(part)), str(pk),
+                              f"{100 * pk / len(part):.1f} % [{100 * plo:.1f}, {100 * phi:.1f}]"]
+            assert t[4] == f"{statistics.median(vals):.4g}" and t[5] == f"{max(vals):.4g}"
+    kind = {"object.mass": "grid", "sensing.delay_steps": "random, choice",
+            "object.mu_pusher": "random, uniform"}
+    for param, k_ in kind.items():
+        assert f"## `{param}` ({k_})" in md
+
+
+def test_worst_runs_and_failures_are_listed_with_their_keys(sweep, tmp_path) -> None:
+    rows = _rows(sweep)
+    md = summary_markdown(sweep, rows, len(rows), tmp_path / "out", ["a.png"])
+    worst = md.split("## Worst runs", 1)[1].split("\n\n", 3)[2].splitlines()[2:]
+    done = sorted((r for r in rows if r["status"] == "completed"),
+                  key=lambda r: -r["final_position_error_m"])[:10]
+    assert [re.match(r"\| `([0-9a-f]+)`", w).group(1) for w in worst] == [r["key"] for r in done]
+    assert worst[0].endswith(f"| {done[0]['final_position_error_m']:.4g} |")
+    bad = [r for r in rows if r["status"] != "completed"]
+    assert f"Runs that did not complete ({len(bad)}; first 10):" in md
+    assert md.count("Boom \\| pipe") == min(10, len(bad))  # a | in an error is escaped
+    assert "![a.png](a.png)" in md and "not run yet" not in md
+
+
+def test_a_success_metric_no_run_reports_is_said(sweep, tmp_path) -> None:
+    rows = [{k: v for k, v in r.items() if k != "final_position_error_m"} for r in _rows(sweep)]
+    md = summary_markdown(sweep, rows, len(rows), tmp_path, [])
+    assert "Note: no run reports final_position_error_m; no run can succeed." in md
+    assert "Note:" not in summary_markdown(sweep, _rows(sweep), len(rows), tmp_path, [])
+
+
+def test_one_figure_per_field_and_a_heatmap_for_two_grid_fields(sweep, tmp_path) -> None:
+    names = write_figures(sweep, _rows(sweep), tmp_path)
+    assert names == ["success_object_mass.png", "success_controller_object_feedback.png",
+                     "success_sensing_delay_steps.png", "success_object_mu_pusher.png",
+                     "success_task_initial_error.png", "heatmap.png"]
+    assert all((tmp_path / n).read_bytes()[:4] == b"\x89PNG" for n in names)
+    assert write_figures(sweep, [], tmp_path / "none") == []
+    assert not math.isnan(wilson(0, 1)[1])
