@@ -123,8 +123,7 @@ def set_field(raw: dict[str, Any], base: Scenario, tokens: tuple[PathToken, ...]
     for i, tok in enumerate(tokens[:-1]):
         nxt = tokens[i + 1]
         if isinstance(tok, int):
-            if not isinstance(node, list) or tok >= len(node):
-                raise SweepError(f"index [{tok}] is past the end of the list")
+            _check_index(node, tok)
             if not isinstance(node[tok], dict | list):
                 raise SweepError(f"[{tok}] is a number, not a table or list")
             node = node[tok]
@@ -144,13 +143,19 @@ def set_field(raw: dict[str, Any], base: Scenario, tokens: tuple[PathToken, ...]
         node = node[tok]
     last = tokens[-1]
     if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise SweepError(f"index [{last}] is past the end of the list")
+        _check_index(node, last)
         node[last] = value
     else:
         if not isinstance(node, dict):
             raise SweepError(f"{last}: the field above it is not a table")
         node[last] = value
+
+
+def _check_index(node: Any, index: int) -> None:
+    if not isinstance(node, list):
+        raise SweepError(f"[{index}]: the field above it is not a list")
+    if index >= len(node):
+        raise SweepError(f"index [{index}] is past the end of the list (length {len(node)})")
 
 
 def _without_none(value: Any) -> Any:
@@ -372,6 +377,11 @@ def _random_spec(path: str, spec: Any, base_raw: dict[str, Any], base: Scenario)
             kind != "scale" and isinstance(base_value, list | str)):
         raise SweepError(f"{where}: {path} is not a real number; use choice = [...] (or an "
                          "index, e.g. task.initial_error[1])")
+    if kind == "scale" and base_value is not None and not (
+            isinstance(base_value, float) or (isinstance(base_value, list) and base_value and all(
+                isinstance(x, int | float) and not isinstance(x, bool) for x in base_value))):
+        raise SweepError(f"{where}: scale multiplies a real number or a list of them, and "
+                         f"{path} is {canonical_json(base_value)}; use choice = [...]")
     for i, end in enumerate(ends):
         value: Any = end
         if kind == "scale" and isinstance(base_value, list):
