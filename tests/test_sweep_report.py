@@ -176,3 +176,76 @@ def test_one_figure_per_field_and_a_heatmap_for_two_grid_fields(sweep, tmp_path)
     assert all((tmp_path / n).read_bytes()[:4] == b"\x89PNG" for n in names)
     assert write_figures(sweep, [], tmp_path / "none") == []
     assert not math.isnan(wilson(0, 1)[1])
+
+
+def test_summary_is_well_formed_markdown_and_names_the_criterion(tmp_path: Path) -> None:
+    """Every table: a blank line before it, header, separator and rows of one width; every
+    heading between blank lines; the success criterion, the rerun commands and figures."""
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "s.toml").write_text(SWEEP.replace(
+        "success = { final_position_error_m = 0.01 }",
+        "success = { final_position_error_m = 0.01, max_lateral_slip_m = 0.05 }"))
+    sw = load_sweep(tmp_path / "s.toml")
+    rows = _rows(sw)
+    for i, r in enumerate(rows):
+        r["max_lateral_slip_m"] = 0.01
+        if i < 12:
+            r.update(status="failed", error="x" * 300, final_position_error_m=None, success=0)
+    md = summary_markdown(sw, rows, len(rows), tmp_path / "o", ["success_a.png", "heatmap.png"])
+    lines = md.split("\n")
+    assert ("**Success** = status `completed` and `final_position_error_m` ≤ 0.01 and "
+            "`max_lateral_slip_m` ≤ 0.05.") in md
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("#"):
+            assert lines[i + 1] == "" and (i == 0 or lines[i - 1] == ""), lines[i]
+        if lines[i].startswith("|"):
+            assert lines[i - 1] == "", lines[i]
+            j = i
+            while j < len(lines) and lines[j].startswith("|"):
+                j += 1
+            widths = {line.count("|") - line.count("\\|") for line in lines[i:j]}
+            assert len(widths) == 1 and j - i >= 2, lines[i:j]
+            assert set(lines[i + 1]) <= {"|", "-"}
+            i = j
+        i += 1
+    fails = [x for x in lines if x.startswith("| `") and "| failed |" in x]
+    assert len(fails) == 10 and all(x.endswith("| " + "x" * 200 + " |") for x in fails)
+    n_bad = sum(r["status"] != "completed" for r in rows)
+    assert n_bad > 10 and f"Runs that did not complete ({n_bad}; first 10):" in md
+    src = str(tmp_path / "s.toml")
+    assert (f"pushmpc sweep {src} --out {tmp_path / 'o'} --export KEY   # writes "
+            f"{tmp_path / 'o'}/KEY.toml\npushmpc run {tmp_path / 'o'}/KEY.toml\n```") in md
+    assert "## Figures\n\n![success_a.png](success_a.png)\n![heatmap.png](heatmap.png)\n" in md
+    assert md.startswith(f"# Sweep `{sw.name}`\n\nScenario `{sw.scenario_path}`, 12 seed(s)")
+    worst = [x for x in lines if x.startswith("| `") and x.count("|") == 3 + 5 + 1][0]
+    key = worst.split("`")[1]
+    row = next(r for r in rows if r["key"] == key)
+    assert worst == (f"| `{key}` | {row['seed']} | " + " | ".join(label(row[p]) for p in
+                     sw.parameters) + f" | {row['final_position_error_m']:.4g} |")
+    sw.source = ""
+    assert "pushmpc sweep SWEEP.toml --out" in summary_markdown(sw, rows, len(rows), tmp_path,
+                                                                  [])
+
+
+def test_write_reports_csv_header_and_no_figures(tmp_path: Path) -> None:
+    from pushmpc.sweep import Ledger
+    from pushmpc.sweep.report import write_reports
+
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "s.toml").write_text(SWEEP)
+    sw = load_sweep(tmp_path / "s.toml")
+    runs = sw.runs()
+    with Ledger(tmp_path / "results.sqlite", sw.parameters) as led:
+        for r in runs[:5]:
+            led.record({"key": r.key, "seed": r.seed, "status": "completed",
+                        "wall_time_s": 0.5, "final_position_error_m": 0.001,
+                        "max_lateral_slip_m": 0.002, **{p: r.params[p] for p in sw.parameters}})
+        rows = write_reports(sw, runs, led, tmp_path, figures=False)
+    assert len(rows) == 5 and all(r["success"] == 1 for r in rows)
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    assert header == ["key", "seed", *sw.parameters, "status", "success",
+                      "final_position_error_m", "max_lateral_slip_m", "wall_time_s", "error"]
+    assert not list(tmp_path.glob("*.png"))
+    md = (tmp_path / "summary.md").read_text()
+    assert "## Figures" not in md and f"--out {tmp_path} --export KEY" in md

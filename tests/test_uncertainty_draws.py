@@ -30,10 +30,11 @@ def _truth(k: int) -> Measurement:
     """Off-centre poses with headings near ±π (so the wrap is exercised both ways); integer
     positions on even instants (a channel must not compute in the caller's dtype)."""
     if k % 2 == 0:
-        robot, obj = [k, -2 * k, 3], [1 + k, 2, -3]
+        robot, obj, vel = [k, -2 * k, 3], [1 + k, 2, -3], [1, -k]
     else:
         robot, obj = [0.3 * k, -0.7, -math.pi + 1e-3], [1.1, 0.05 * k, math.pi - 1e-3]
-    return Measurement(t=0.1 * k, robot_pose=robot, robot_velocity=[0.2, -0.1 * k],
+        vel = [0.2, -0.1 * k]
+    return Measurement(t=0.1 * k, robot_pose=robot, robot_velocity=vel,
                        object_pose=obj)  # type: ignore[arg-type]
 
 
@@ -58,16 +59,21 @@ def test_noise_is_the_documented_draws_bit_for_bit(sig_p: float, sig_h_deg: floa
         assert np.array_equal(got.robot_pose, want_r), k
         assert np.array_equal(got.object_pose, want_o), k
         assert np.array_equal(got.robot_velocity, np.array(true.robot_velocity, float))
-        assert got.robot_pose.dtype == got.object_pose.dtype == np.float64
+        assert got.robot_pose.dtype == got.object_pose.dtype == got.robot_velocity.dtype \
+            == np.float64
         assert np.all(np.abs([got.robot_pose[2], got.object_pose[2]]) <= math.pi)
 
 
 def test_age_is_zero_before_the_first_sample() -> None:
-    ch = MeasurementChannel(SensingSettings(delay_steps=2), random_streams(0)[0])
+    ch = MeasurementChannel(SensingSettings(delay_steps=2, dropout=0.5), random_streams(0)[0])
     assert ch.age == 0
-    ch(_truth(0))
+    for k in range(6):
+        ch(_truth(k))
     ch.reset()
     assert ch.age == 0 and ch.dropped == 0
+    first = ch(_truth(3))  # instant 0 again: its own sample, whatever the delay
+    assert np.array_equal(first.object_pose, np.array(_truth(3).object_pose, float))
+    assert ch.age == 0
 
 
 @pytest.mark.parametrize("delay", [0, 2])
@@ -145,10 +151,15 @@ def test_a_plant_that_cannot_be_shoved_is_named() -> None:
     class Fixed:
         name = "my-robot"
 
+    class Nameless:
+        pass
+
     sched = DisturbanceSchedule([Disturbance(time=0.0, object_shift=(0.01, 0.0, 0.0))])
     with pytest.raises(TypeError, match=r"^plant 'my-robot' has no displace_object\(\): it "
                                         r"cannot take \[\[disturbances\]\]$"):
         sched.apply(Fixed(), _m(0.0))
+    with pytest.raises(TypeError, match=r"^plant <.*Nameless object at 0x[0-9a-f]+> has no"):
+        sched.apply(Nameless(), _m(0.0))
 
 
 def test_fault_injector_counts_and_follows_the_oracles_uniforms() -> None:

@@ -96,9 +96,13 @@ class Ledger:
         cols = list(row)
         sql = (f"INSERT OR IGNORE INTO runs ({', '.join(map(_q, cols))}) VALUES "
                f"({', '.join('?' * len(cols))})")
-        with self._transaction():
-            self._add_columns(missing)
-            cur = self.con.execute(sql, [_cell(row[c]) for c in cols])
+        try:
+            with self._transaction():
+                self._add_columns(missing)
+                cur = self.con.execute(sql, [_cell(row[c]) for c in cols])
+        except BaseException:
+            self._columns = self._read_columns()  # the new columns were rolled back too
+            raise
         return cur.rowcount == 1
 
     def delete(self, status: str) -> int:
