@@ -218,7 +218,7 @@ def test_summary_is_well_formed_markdown_and_names_the_criterion(tmp_path: Path)
             f"{tmp_path / 'o'}/KEY.toml\npushmpc run {tmp_path / 'o'}/KEY.toml\n```") in md
     assert "## Figures\n\n![success_a.png](success_a.png)\n![heatmap.png](heatmap.png)\n" in md
     assert md.startswith(f"# Sweep `{sw.name}`\n\nScenario `{sw.scenario_path}`, 12 seed(s)")
-    worst = [x for x in lines if x.startswith("| `") and x.count("|") == 3 + 5 + 1][0]
+    worst = next(x for x in lines if x.startswith("| `") and x.count("|") == 3 + 5 + 1)
     key = worst.split("`")[1]
     row = next(r for r in rows if r["key"] == key)
     assert worst == (f"| `{key}` | {row['seed']} | " + " | ".join(label(row[p]) for p in
