@@ -249,3 +249,80 @@ def test_write_reports_csv_header_and_no_figures(tmp_path: Path) -> None:
     assert not list(tmp_path.glob("*.png"))
     md = (tmp_path / "summary.md").read_text()
     assert "## Figures" not in md and f"--out {tmp_path} --export KEY" in md
+
+
+@pytest.fixture()
+def drawn(monkeypatch):
+    """The figures ``write_figures`` saves (kept after it closes them)."""
+    from matplotlib.figure import Figure
+
+    figs: list[Figure] = []
+    real = Figure.savefig
+
+    def savefig(self, *args, **kwargs):
+        figs.append(self)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return figs
+
+
+def test_the_figures_plot_the_reported_numbers(sweep, tmp_path, drawn) -> None:
+    """Each field's figure: success rate per group with its Wilson interval (left), every
+    completed run's metric at its value (right, log scale), the bound, the failures counted;
+    the heatmap's cells are the grid's success rates and counts, first field down."""
+    import numpy as np
+
+    rows = _rows(sweep)
+    names = write_figures(sweep, rows, tmp_path)
+    assert len(drawn) == len(names) == 6
+    for param, fig in zip(sweep.parameters, drawn, strict=False):
+        a1, a2 = fig.axes[:2]
+        gs = groups(sweep, rows, param)
+        rates = [sum(r["success"] for r in g[2]) / len(g[2]) for g in gs]
+        line = a1.get_lines()[0]
+        assert np.allclose(line.get_ydata(), rates)
+        numeric = param in ("object.mu_pusher", "task.initial_error")
+        xs = [g[1] for g in gs] if numeric else list(range(len(gs)))
+        assert np.allclose(line.get_xdata(), xs)
+        (bars,) = [c for c in a1.collections if len(c.get_segments()) == len(gs)]
+        for seg, g in zip(bars.get_segments(), gs, strict=True):  # the interval contains p̂
+            assert np.allclose(sorted(seg[:, 1]), wilson(sum(r["success"] for r in g[2]),
+                                                         len(g[2])))
+        pts = [ln for ln in a2.get_lines() if ln.get_linestyle() == "None"]
+        ys = sorted(float(y) for ln in pts for y in ln.get_ydata())
+        done = sorted(r["final_position_error_m"] for r in rows if r["status"] == "completed")
+        assert np.allclose(ys, done)
+        if numeric:
+            pairs = sorted((float(x), float(y)) for ln in pts
+                           for x, y in zip(ln.get_xdata(), ln.get_ydata(), strict=True))
+            want = sorted((float(np.ravel([r[param]])[0]), r["final_position_error_m"])
+                          for r in rows if r["status"] == "completed")
+            assert np.allclose(pairs, want)
+        else:
+            assert [t.get_text() for t in a1.get_xticklabels()] == [g[0] for g in gs]
+        bound = [ln for ln in a2.get_lines() if ln.get_linestyle() == "--"]
+        assert len(bound) == 1 and np.allclose(bound[0].get_ydata(), 0.01)
+        notes = sorted(t.get_text() for t in a2.texts)
+        want_notes = sorted(f"{sum(r['status'] != 'completed' for r in g[2])} not completed"
+                            for g in gs if any(r["status"] != "completed" for r in g[2]))
+        assert notes == want_notes
+        assert a2.get_yscale() == ("linear" if min(done) <= 0 else "log")
+        assert a1.get_xlabel() == param and a2.get_ylabel() == "final_position_error_m"
+    heat = drawn[-1].axes[0]
+    masses, fbs = [2.5, 1.5], [True, False]
+    want = np.array([[np.mean([r["success"] for r in rows if r["object.mass"] == m
+                               and r["controller.object_feedback"] == f]) for f in fbs]
+                     for m in masses])
+    assert np.allclose(heat.images[0].get_array(), want)
+    counts = [[f"{sum(r['success'] for r in rows if r['object.mass'] == m and r['controller.object_feedback'] == f)}"  # noqa: E501
+               f"/{sum(1 for r in rows if r['object.mass'] == m and r['controller.object_feedback'] == f)}"  # noqa: E501
+               for f in fbs] for m in masses]
+    assert sorted(t.get_text() for t in heat.texts) == sorted(c for row in counts for c in row)
+    for t in heat.texts:
+        j, i = (round(v) for v in t.get_position())
+        assert t.get_text() == counts[i][j]
+    assert [t.get_text() for t in heat.get_yticklabels()] == ["2.5", "1.5"]
+    assert [t.get_text() for t in heat.get_xticklabels()] == ["true", "false"]
+    assert heat.get_ylabel() == "object.mass" and heat.get_xlabel() == \
+        "controller.object_feedback"
