@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test test-long lint bench mutation mutation-fresh clean ros-deps ros-test
+.PHONY: reproduce test test-long lint bench mutation mutation-fresh mutation-sweep clean ros-deps ros-test
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -85,6 +85,11 @@ mutation: $(VENV)/.installed-mutation
 mutation-fresh:
 	rm -rf mutants
 	$(MAKE) mutation
+
+# The same beyond the core: the sweep modules and pushmpc.uncertainty, in a copy of the tree
+# under build/mutation-sweep/ (README, "Mutation testing"); FRESH=1 starts from scratch.
+mutation-sweep: $(VENV)/.installed-mutation
+	MUJOCO_GL=egl $(BIN)/python tests/mutation_scope.py sweep $(if $(FRESH),--fresh)
 
 clean:
 	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info mutants
