@@ -19,7 +19,9 @@ def test_the_scoped_pyproject_mutates_the_scope_against_its_tests() -> None:
     mapping = got["tool"]["pushmpc"]["mutation"]["tests"]
     assert all(mapping[m] == t for m, t in tests.items())
     core_map = core["tool"]["pushmpc"]["mutation"]["tests"]
-    assert {k: v for k, v in mapping.items() if k not in tests} == core_map  # the rest kept
+    assert {k: v for k, v in mapping.items() if k not in tests} == {  # the rest is kept
+        k: v for k, v in core_map.items() if k not in tests}
+    assert len(core_map) >= 15 and len(mapping) == len(core_map | tests)
     assert got["project"] == core["project"]
     for files in tests.values():
         for pattern in files:
