@@ -46,9 +46,14 @@ def load_equivalents(path: Path) -> list[dict[str, str]]:
 def matches(eq: dict, module: str, old: tuple[str, ...], new: tuple[str, ...]) -> bool:
     """An entry names its module (a glob) and either the exact line before and after
     (``old``, ``new``) or a class of mutations: a regex ``pattern`` in the old line and the
-    ``replacements`` (templates with its groups) that the mutant may have put there."""
+    ``replacements`` (templates with its groups) that the mutant may have put there, or
+    ``case_only``: the line with only the case of its letters changed (on lines matching
+    ``pattern`` if given)."""
     if not fnmatch.fnmatch(module, eq["module"]) or len(old) != 1 or len(new) != 1:
         return False
+    if eq.get("case_only"):  # the line with only its letters' case changed (where pattern is)
+        return (old[0] != new[0] and old[0].lower() == new[0].lower()
+                and re.search(eq.get("pattern", ""), old[0]) is not None)
     if "pattern" in eq:
         if not re.search(eq["pattern"], old[0]):
             return False

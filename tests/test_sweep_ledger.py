@@ -73,3 +73,31 @@ def test_results_csv_columns_and_cells(tmp_path: Path) -> None:
                    ["k", "1", "[0.1, 0.2]", "error", "0", "0.30000000000000004", "1.5", "", ""]]
     assert b"\r\n" in (tmp_path / "r.csv").read_bytes()  # csv's own line ends, not doubled
     assert b"\r\r\n" not in (tmp_path / "r.csv").read_bytes()
+
+
+def test_one_sweep_at_a_time_per_folder(tmp_path: Path) -> None:
+    import os
+    import re
+    import stat
+
+    from pushmpc.sweep import SweepError
+    from pushmpc.sweep.ledger import lock_folder, now_utc
+
+    fd = lock_folder(tmp_path)
+    lock = tmp_path / ".sweep.lock"
+    assert lock.is_file() and stat.S_IMODE(lock.stat().st_mode) == 0o644 & ~_umask()
+    says = (rf"^--out: another sweep is writing {re.escape(str(tmp_path))} "
+            r"\(its \.sweep\.lock is held\)$")
+    with pytest.raises(SweepError, match=says):
+        lock_folder(tmp_path)
+    os.close(fd)  # released when its holder ends, however it ends
+    os.close(lock_folder(tmp_path))
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", now_utc())
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -326,3 +326,71 @@ def test_the_figures_plot_the_reported_numbers(sweep, tmp_path, drawn) -> None:
     assert [t.get_text() for t in heat.get_xticklabels()] == ["true", "false"]
     assert heat.get_ylabel() == "object.mass" and heat.get_xlabel() == \
         "controller.object_feedback"
+
+
+def test_wilson_bounds_formats_and_file_names() -> None:
+    from pushmpc.sweep.report import _fmt, _slug
+
+    for n in range(1, 400):  # the interval stays in [0, 1] exactly and contains k/n
+        assert wilson(n, n)[1] <= 1.0 and wilson(0, n)[0] >= 0.0
+        lo, hi = wilson(n // 3, n)
+        assert lo <= (n // 3) / n <= hi
+    assert wilson(0, 0) == (0.0, 1.0)
+    assert [_fmt(x) for x in (None, math.inf, -math.inf, math.nan, True, "x", 0.00123456, 7)] \
+        == ["—"] * 6 + ["0.001235", "7"]
+    assert _slug("task.initial_error[1]") == "task_initial_error_1"
+    assert _slug("controller.Ts") == "controller_Ts"
+
+
+def test_rows_missing_from_the_ledger_are_skipped_not_the_rest(sweep, tmp_path) -> None:
+    from pushmpc.sweep import Ledger
+    from pushmpc.sweep.report import report_rows
+
+    runs = sweep.runs()
+    with Ledger(tmp_path / "r.sqlite", sweep.parameters) as led:
+        for r in runs[1::2]:
+            led.record({"key": r.key, "seed": r.seed, "status": "failed",
+                        "final_position_error_m": 0.001})
+        rows = report_rows(sweep, runs, led)
+    assert [r["key"] for r in rows] == [r.key for r in runs[1::2]]
+    assert all(r["success"] == 0 for r in rows)  # a failed run never succeeds, whatever its error
+    assert summary_markdown(sweep, [], len(runs), tmp_path, []).count("**0/0 = — [0.0, 100.0]**")
+
+
+def test_figures_of_partial_sweeps(sweep, tmp_path, drawn) -> None:
+    """A grid cell with no run is blank (NaN, 0/0) on the fixed 0–1 colour scale; a run that
+    did not complete is not plotted even if it has a metric; all-positive errors get a log
+    axis; rows of values not in the file are left out of the heatmap."""
+    import numpy as np
+
+    rows = [r for r in _rows(sweep) if not (r["object.mass"] == 1.5
+                                            and r["controller.object_feedback"] is False)]
+    for r in rows:
+        if r["final_position_error_m"] is not None:
+            r["final_position_error_m"] += 0.001
+    rows[0] = {**rows[0], "status": "failed", "final_position_error_m": 5.0, "success": 0}
+    rows.append({**rows[1], "key": "x", "object.mass": 9.0})
+    write_figures(sweep, rows, tmp_path)
+    heat = drawn[-1].axes[0]
+    img = heat.images[0]
+    assert img.get_clim() == (0.0, 1.0)
+    rate = np.ma.getdata(img.get_array())
+    assert np.isnan(rate[1, 1]) and not np.isnan(rate[0, 0])
+    cell = {tuple(round(v) for v in t.get_position()): t.get_text() for t in heat.texts}
+    assert cell[(1, 1)] == "0/0"
+    assert sum(int(t.split("/")[1]) for t in cell.values()) == len(rows) - 1
+    a2 = drawn[0].axes[1]
+    ys = [float(y) for ln in a2.get_lines() if ln.get_linestyle() == "None"
+          for y in ln.get_ydata()]
+    assert 5.0 not in ys and a2.get_yscale() == "log"
+    for fig, param in zip(drawn, sweep.parameters, strict=False):
+        assert fig.texts[0].get_text() == (f"{sweep.name}: success and "
+                                           f"final_position_error_m against {param}")
+        assert fig.axes[1].get_legend().get_texts()[0].get_text() == "success bound 0.01"
+        for t in fig.axes[1].texts:
+            assert t.xy[1] == 1.0  # just above the plot
+    assert heat.get_title() == f"{sweep.name}: success rate"
+    assert drawn[-1].axes[1].get_ylabel() == "success rate"  # the colour bar
+    cats = drawn[0].axes[1]  # object.mass: points at their group's position
+    for ln in (ln for ln in cats.get_lines() if ln.get_linestyle() == "None"):
+        assert len(set(ln.get_xdata())) == 1 and ln.get_xdata()[0] in (0.0, 1.0, 2.0)

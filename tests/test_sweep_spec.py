@@ -5,6 +5,7 @@ draws recorded with what they drew, and one exact line per bad field (mutation t
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import math
 from pathlib import Path
@@ -244,3 +245,90 @@ def test_a_missing_or_unreadable_base_scenario(folder: Path) -> None:
         sweep_from_dict({}, folder)
     with pytest.raises(SweepError, match=r"^scenario: expected a file name, got 3$"):
         sweep_from_dict({"scenario": 3}, folder)
+
+
+@pytest.mark.parametrize(("body", "says"), [
+    ('[random]\n"object.mass[0]" = { uniform = [1.0, 2.0] }',
+     'random."object.mass[0]".uniform[0]: [0]: the field above it is not a list'),
+    ('[random]\n"task.initial_error[5]" = { uniform = [0.0, 0.1] }',
+     'random."task.initial_error[5]".uniform[0]: index [5] is past the end of the list '
+     "(length 5)"),
+    ('[grid]\n"task.speed.x.y" = [0.1]', 'grid."task.speed.x.y"[0]: x: the field above it is '
+                                        "not a table"),
+    ('[grid]\n"task.nope[1]" = [0.1]', 'grid."task.nope[1]"[0]: nope: unknown scenario field'),
+    ('[random]\n"object..mass" = { uniform = [1.0, 2.0] }',
+     'random."object..mass": not a field path: \'object..mass\''),
+])
+def test_bad_paths_inside_lists_and_tables_are_one_exact_line(folder: Path, body: str,
+                                                              says: str) -> None:
+    with pytest.raises(SweepError) as info:
+        _load(folder, body + "\n")
+    assert str(info.value).startswith(says), str(info.value)
+
+
+def test_an_index_into_a_list_the_base_leaves_unset_copies_the_default(folder: Path) -> None:
+    (folder / "bare.toml").write_text(BASE.replace(
+        "initial_error = [0.0, 0.05, 0.0, 0.0, 0.0]\n", ""))
+    (folder / "s.toml").write_text('scenario = "bare.toml"\nseeds = 2\n[random]\n'
+                                   '"task.initial_error[1]" = { uniform = [0.0, 0.1] }\n')
+    sw = load_sweep(folder / "s.toml")
+    default = list(sw.base.task.initial_error)
+    for r in sw.runs():
+        drawn = pytest.approx(0.1 * _u(r.seed, "task.initial_error[1]"), rel=1e-14)
+        want = [*default[:1], drawn, *default[2:]]
+        assert r.raw["task"]["initial_error"] == want
+
+
+def test_keys_are_ascii_json_and_refuse_non_finite_values(folder: Path) -> None:
+    from pushmpc.sweep.spec import canonical_json, run_key
+
+    assert canonical_json({"b": 1, "a": [0.1, 2.0, -0.0], "n": "café"}) == \
+        '{"a":[0.1,2.0,-0.0],"b":1,"n":"caf\\u00e9"}'
+    for bad in (math.nan, math.inf):
+        with pytest.raises(ValueError):
+            canonical_json({"x": bad})
+    (folder / "base.toml").write_text(BASE.replace('name = "tiny"', 'name = "Kaffee café ☕"'))
+    sw = _load(folder, "seeds = 2\n")
+    keys = [r.key for r in sw.runs()]
+    text = canonical_json({"scenario": dataclasses.asdict(sw.base), "seed": 0})  # seed 0: the base
+    assert text.isascii() and "\\u2615" in text
+    assert keys[0] == run_key(sw.base, 0) == hashlib.sha256(text.encode()).hexdigest()[:16]
+    assert len(set(keys)) == 2
+
+
+def test_find_and_plant_overrides_say_what_is_wrong(folder: Path, monkeypatch) -> None:
+    sw = _load(folder, 'seeds = 40\n')
+    with pytest.raises(SweepError, match=r"^--export: 'ffffffff' matches 0 runs of this sweep "
+                                         r"\(see the key column of results\.csv\)$"):
+        sw.find("ffffffff")
+    keys = [r.key for r in sw.runs()]
+    prefix = next(k[:4] for k in keys if sum(x.startswith(k[:4]) for x in keys) > 1) \
+        if any(sum(x.startswith(k[:4]) for x in keys) > 1 for k in keys) else None
+    if prefix is not None:  # 40 keys: a shared 4-digit prefix is likely but not certain
+        with pytest.raises(SweepError, match=r"matches [2-9] runs of this sweep$"):
+            sw.find(prefix)
+    with pytest.raises(SweepError, match=r"^scenario: plant: 'nope' is not allowed"):
+        sw.runs(plant="nope")
+    monkeypatch.chdir(folder)
+    assert sweep_from_dict({"scenario": "base.toml"}).scenario_path == Path("base.toml")
+
+
+def test_invalid_toml_is_named(folder: Path) -> None:
+    (folder / "bad.toml").write_text("x = \n")
+    with pytest.raises(SweepError, match=r"bad\.toml: invalid TOML: Invalid value \(at line 1, "
+                                         r"column 5\)$"):
+        load_sweep(folder / "bad.toml")
+
+
+def test_every_runs_key_is_the_hash_of_its_own_scenario_and_seed(folder: Path) -> None:
+    """Also for a sweep without [random] (its runs differ only by their seed field)."""
+    from pushmpc.scenario import scenario_from_dict
+    from pushmpc.sweep.spec import run_key
+
+    for body in ('seeds = 3\n[grid]\n"controller.horizon" = [5, 7]\n',
+                 'seeds = [4, 9]\n[random]\n"object.mu_pusher" = { uniform = [0.2, 0.4] }\n'):
+        runs = _load(folder, body).runs()
+        for r in runs:
+            sc = scenario_from_dict(r.raw)
+            assert sc.seed == r.seed and r.key == run_key(sc, r.seed)
+        assert len({r.key for r in runs}) == len(runs)
