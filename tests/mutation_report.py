@@ -135,8 +135,14 @@ def main(argv: list[str] | None = None) -> int:
                 "| module | change | mutants | why equivalent |", "|---|---|---|---|"]
         for eq, n in zip(equivalents, used, strict=True):
             if n:
-                change = (f"`{eq['old']}` → `{eq['new']}`" if "old" in eq
-                          else f"pattern `{eq['pattern']}`, {len(eq['replacements'])} variants")
+                if "old" in eq:
+                    change = f"`{eq['old']}` → `{eq['new']}`"
+                elif eq.get("case_only"):
+                    change = "the letters' case only" + (f", where `{eq['pattern']}`"
+                                                         if "pattern" in eq else "")
+                else:
+                    change = (f"pattern `{eq['pattern']}`, {len(eq['replacements'])} "
+                              "variants")
                 change = change.replace("|", "\\|")
                 why = " ".join(eq["reason"].split()).replace("|", "\\|")
                 out.append(f"| `{eq['module']}` | {change} | {n} | {why} |")

@@ -394,3 +394,43 @@ def test_figures_of_partial_sweeps(sweep, tmp_path, drawn) -> None:
     cats = drawn[0].axes[1]  # object.mass: points at their group's position
     for ln in (ln for ln in cats.get_lines() if ln.get_linestyle() == "None"):
         assert len(set(ln.get_xdata())) == 1 and ln.get_xdata()[0] in (0.0, 1.0, 2.0)
+
+
+def test_one_run_cells_fixed_axes_and_no_warnings(sweep, tmp_path, drawn) -> None:
+    """A grid cell with one run shows its rate (not blank); the success axis is the same 0–1
+    scale on every figure; nothing warns (an empty cell is NaN by construction, not 0/0)."""
+    import warnings
+
+    import numpy as np
+
+    rows = _rows(sweep)
+    keep = next(r for r in rows if r["object.mass"] == 2.5
+                and r["controller.object_feedback"] is True)
+    rows = [r for r in rows if not (r["object.mass"] == 2.5
+                                    and r["controller.object_feedback"] is True)]
+    rows = [*rows, keep]
+    rows = [r for r in rows if not (r["object.mass"] == 1.5
+                                    and r["controller.object_feedback"] is False)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_figures(sweep, rows, tmp_path)
+    rate = np.ma.getdata(drawn[-1].axes[0].images[0].get_array())
+    assert rate[0, 0] == keep["success"] and np.isnan(rate[1, 1])
+    for fig in drawn[:-1]:
+        assert fig.axes[0].get_ylim() == (-0.03, 1.03)
+        assert fig.axes[0].get_ylabel() == "success rate (Wilson 95 %)"
+
+
+def test_write_reports_lists_the_figures_it_drew(sweep, tmp_path) -> None:
+    from pushmpc.sweep import Ledger
+    from pushmpc.sweep.report import write_reports
+
+    runs = sweep.runs()
+    with Ledger(tmp_path / "results.sqlite", sweep.parameters) as led:
+        for r in runs[:6]:
+            led.record({"key": r.key, "seed": r.seed, "status": "completed",
+                        "final_position_error_m": 0.002, **r.params})
+        write_reports(sweep, runs, led, tmp_path)
+    md = (tmp_path / "summary.md").read_text()
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert len(pngs) == 6 and all(f"![{n}]({n})" in md for n in pngs)

@@ -332,3 +332,47 @@ def test_every_runs_key_is_the_hash_of_its_own_scenario_and_seed(folder: Path) -
             sc = scenario_from_dict(r.raw)
             assert sc.seed == r.seed and r.key == run_key(sc, r.seed)
         assert len({r.key for r in runs}) == len(runs)
+
+
+def test_nested_values_are_copied_into_each_run(folder: Path) -> None:
+    """A grid or choice value that is a list of lists (a pressure grid) was shared between the
+    sweep's own table and every run using it: editing one run's data edited them all."""
+    sw = _load(folder, """seeds = 2
+[grid]
+"object.pressure_grid" = [[[1.0, 2.0], [2.0, 1.0]], [[1.0, 1.0], [1.0, 3.0]]]
+[random]
+"true_object.pressure_grid" = { choice = [[[1.0, 2.0], [3.0, 4.0]], [[2.0, 1.0], [1.0, 1.0]]] }
+""")
+    runs = sw.runs()
+    for r in runs:
+        r.raw["object"]["pressure_grid"][0][0] = 99.0
+        r.raw["true_object"]["pressure_grid"][0][0] = 99.0
+    assert sw.grid["object.pressure_grid"][0][0][0] == 1.0
+    assert sw.random["true_object.pressure_grid"].args[0][0][0] == 1.0
+    assert all(r.raw["object"]["pressure_grid"][0][0] != 99.0 for r in sw.runs())
+
+
+def test_a_choice_at_an_index_of_a_list_the_base_leaves_unset(folder: Path) -> None:
+    (folder / "bare.toml").write_text(BASE.replace(
+        "initial_error = [0.0, 0.05, 0.0, 0.0, 0.0]\n", ""))
+    (folder / "s.toml").write_text('scenario = "bare.toml"\n[random]\n'
+                                   '"task.initial_error[1]" = { choice = [0.0, 0.1] }\n')
+    assert load_sweep(folder / "s.toml").runs()[0].raw["task"]["initial_error"][1] in (0.0, 0.1)
+
+
+def test_find_names_how_many_runs_a_short_prefix_matches(folder: Path, monkeypatch) -> None:
+    from pushmpc.sweep.spec import RunSpec
+
+    sw = _load(folder, "")
+    fake = [RunSpec(i, k, 0, {}, {}) for i, k in enumerate(("abcd12", "abcd34", "ef0011"))]
+    monkeypatch.setattr(sw, "runs", lambda plant=None: fake)
+    with pytest.raises(SweepError, match=r"^--export: 'ABCD' matches 2 runs of this sweep$"):
+        sw.find("ABCD")
+    assert sw.find("EF00").key == "ef0011"
+
+
+def test_too_deeply_nested_sweep_file(folder: Path) -> None:
+    (folder / "deep.toml").write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(SweepError, match=r"deep\.toml: invalid TOML for a sweep: tables or "
+                                         r"arrays nested too deeply$"):
+        load_sweep(folder / "deep.toml")
