@@ -89,7 +89,7 @@ mutation-fresh:
 # The same beyond the core: the sweep modules and pushmpc.uncertainty, in a copy of the tree
 # under build/mutation-sweep/ (README, "Mutation testing"); FRESH=1 starts from scratch.
 mutation-sweep: $(VENV)/.installed-mutation
-	MUJOCO_GL=egl $(BIN)/python tests/mutation_scope.py sweep $(if $(FRESH),--fresh)
+	MUJOCO_GL=egl $(BIN)/python tests/mutation_scope.py sweep --min-score 85 $(if $(FRESH),--fresh)
 
 clean:
 	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info mutants
