@@ -15,22 +15,10 @@ from scipy.stats import norm
 
 from pushmpc.sweep import SweepError, load_sweep, sweep_from_dict
 from pushmpc.sweep.spec import unit_draw
+from test_sweep import BASE as SWEEP_BASE
 
-BASE = """
-name = "tiny"
-plant = "quasistatic"
-duration = 2.0
-[object]
-mass = 2.5
-[task]
-speed = 0.15
-initial_error = [0.0, 0.05, 0.0, 0.0, 0.0]
-[[task.segments]]
-kind = "line"
-length = 0.4
-[controller]
-horizon = 6
-"""
+#: test_sweep.py's base scenario with the package's mass set (2.5 kg), for scale
+BASE = SWEEP_BASE.replace("[task]\n", "[object]\nmass = 2.5\n[task]\n", 1)
 
 
 @pytest.fixture()
