@@ -6,10 +6,11 @@ comparator), the handler's exception is printed as "Exception ignored ..." and s
 command would carry on to the end and write its output as if nothing had happened. So the
 swallowed exception, which CPython hands to :data:`sys.unraisablehook`, is *remembered* there
 while :func:`signals_raise` is active (and not printed: it is raised again, so nothing is
-hidden), and :func:`raise_pending` — called by the closed loop at every step, by the sweep after
-each row and by :meth:`pushmpc.outfolder.OutputFolder.commit` — raises it where it can no longer
-be swallowed. An interrupt that propagated normally is not remembered: code that catches it on
-purpose (the ROS node keeps its outputs on Ctrl-C) is not interrupted a second time.
+hidden), and :func:`raise_pending` — called at every step of the closed loops (``simulate``, the
+ROS node), by the sweep after each row and by :meth:`pushmpc.outfolder.OutputFolder.commit` —
+raises it where it can no longer be swallowed. An interrupt that propagated normally is not
+remembered: code that catches it on purpose (the ROS node keeps its outputs on Ctrl-C) is not
+interrupted a second time.
 """
 
 from __future__ import annotations

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushmpc.interfaces import ControlStep, Measurement
+from pushmpc.interrupts import raise_pending
 from pushmpc.ros import messages as rm
 from pushmpc.scenario import Scenario
 
@@ -185,6 +186,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
         was_stale = False
         last_stop = -math.inf
         for k in range(n):
+            raise_pending()  # a Ctrl-C swallowed inside a C callback stops the node as Ctrl-C
             tau = tau0 + k * Ts
             with latest.cond:
                 while True:
