@@ -53,12 +53,13 @@ from pushmpc.experiments.manipulation import (  # noqa: E402
 )
 from pushmpc.interfaces import TaskFailed  # noqa: E402
 from pushmpc.model.robot import wrap_angle  # noqa: E402
-from pushmpc.planning import ManipulationTask, PushPlanner, Workspace  # noqa: E402
+from pushmpc.planning import PushPlanner, Workspace  # noqa: E402
 from pushmpc.planning.faces import face_kinematics  # noqa: E402
 from pushmpc.planning.footprint import robot_footprint  # noqa: E402
 from pushmpc.planning.planner import object_path_length  # noqa: E402
 from pushmpc.planning.sweeps import box_local, rect_corners  # noqa: E402
 from pushmpc.simulation import simulate  # noqa: E402
+from pushmpc.task import ManipulationTask  # noqa: E402
 
 ROOM = (0.0, 0.0, 5.0, 5.0)
 CLEARANCE = 0.05

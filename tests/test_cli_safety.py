@@ -308,7 +308,7 @@ def test_task_failure_mid_run_exit_3_with_log_and_status(sandbox: Path, capsys,
     """A TaskFailed inside the loop: exit 3, one line, the folder written with status failed
     and the log up to the failure."""
     from pushmpc import plants
-    from pushmpc.planning import ContactError
+    from pushmpc.task import ContactError
 
     monkeypatch.setitem(plants._REGISTRY, "quasistatic",
                         _exploding_plant(ContactError("contact lost for good"), after=7))

@@ -17,7 +17,6 @@ from pushmpc.interfaces import Measurement, TaskFailed
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
 from pushmpc.model.robot import wrap_angle
 from pushmpc.planning import (
-    ManipulationSettings,
     PlanningError,
     PushPlanner,
     SearchSettings,
@@ -30,6 +29,7 @@ from pushmpc.planning.pushes import compose_push, compose_pushes, plan_pushes
 from pushmpc.planning.sweeps import push_footprints
 from pushmpc.scenario import ScenarioError, scenario_from_dict
 from pushmpc.simulation import make_plant, make_task, simulate
+from pushmpc.task import ManipulationSettings
 
 ROBOT = RobotParams()
 SIZE = (0.3, 0.3)
@@ -352,7 +352,7 @@ def test_task_failures_are_task_failed() -> None:
     obj = ObjectParams()
     with pytest.raises(TaskFailed):
         from pushmpc.control.settings import MPCSettings
-        from pushmpc.planning import ManipulationTask
+        from pushmpc.task import ManipulationTask
 
         ManipulationTask(ROBOT, obj, MPCSettings(), (0, 0, 0), (9.0, 0, 0),
                          workspace=Workspace(bounds=(-1, -1, 1, 1)))

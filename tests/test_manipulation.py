@@ -18,15 +18,9 @@ import pytest
 from pushmpc.experiments.manipulation import PAPER_GOAL, PAPER_START, manipulation_scenario
 from pushmpc.interfaces import Status
 from pushmpc.model.robot import wrap_angle
-from pushmpc.planning import (
-    ContactError,
-    ManipulationSettings,
-    ManipulationTask,
-    RepositionSettings,
-    SearchSettings,
-    TaskTimeoutError,
-)
+from pushmpc.planning import RepositionSettings, SearchSettings
 from pushmpc.simulation import SimulationResult, make_plant, make_task, simulate
+from pushmpc.task import ContactError, ManipulationSettings, ManipulationTask, TaskTimeoutError
 
 SIZE = (0.3, 0.3)
 PAPER = ManipulationSettings(search=SearchSettings(mode="paper"))

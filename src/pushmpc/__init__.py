@@ -30,7 +30,7 @@ from pushmpc.model import (
     unicycle_dynamics,
 )
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
-from pushmpc.planning import ManipulationTask, PlanningError
+from pushmpc.planning import PlanningError
 from pushmpc.plants import create_plant, register_plant
 from pushmpc.scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 from pushmpc.simulation import (
@@ -41,6 +41,7 @@ from pushmpc.simulation import (
     make_task,
     simulate,
 )
+from pushmpc.task import ManipulationTask
 
 __version__ = "0.2.0"
 

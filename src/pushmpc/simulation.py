@@ -44,10 +44,10 @@ from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
 from pushmpc.planning.footprint import robot_footprint
 from pushmpc.planning.pushes import PushAction
-from pushmpc.planning.task import ManipulationSettings, ManipulationTask, TaskTimeoutError
 from pushmpc.plants import create_plant
 from pushmpc.reference import PathReference
 from pushmpc.scenario import Scenario, ScenarioError
+from pushmpc.task.executive import ManipulationSettings, ManipulationTask, TaskTimeoutError
 from pushmpc.uncertainty import (
     DisturbanceSchedule,
     MeasurementChannel,

@@ -19,11 +19,11 @@ from typing import Any
 
 from pushmpc.control.settings import MPCSettings
 from pushmpc.experiments.io import write_log_csv
-from pushmpc.planning.task import ManipulationSettings
 from pushmpc.planning.workspace import Workspace
 from pushmpc.progress import Progress
 from pushmpc.scenario import Scenario, TaskSpec
 from pushmpc.simulation import SimulationResult, make_plant, make_task, simulate
+from pushmpc.task.executive import ManipulationSettings
 
 __all__ = ["PAPER_GOAL", "PAPER_ROOM", "PAPER_START", "manipulation_scenario",
            "reproduce_manipulation"]

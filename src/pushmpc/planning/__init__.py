@@ -26,7 +26,9 @@ never a scenario file. Its modules:
   :mod:`~pushmpc.planning.dubins` (vectorised Dubins paths), :mod:`~pushmpc.planning.faces`,
   :mod:`~pushmpc.planning.extent` (exact swept bounding boxes), :mod:`~pushmpc.planning.search`,
   :mod:`~pushmpc.planning.triple` and :mod:`~pushmpc.planning.repo_oracle`;
-- :mod:`~pushmpc.planning.task`: the executive :class:`ManipulationTask`.
+
+The executive that runs a plan in closed loop, :class:`~pushmpc.task.ManipulationTask`, lives
+in :mod:`pushmpc.task`, above this package: planning never imports the controller.
 """
 
 from __future__ import annotations
@@ -79,13 +81,5 @@ __all__ = [
 ]
 
 from pushmpc.planning.planner import PushPlanner, SearchSettings, TaskPlan
-from pushmpc.planning.task import (
-    ContactError,
-    ContactLostError,
-    ManipulationSettings,
-    ManipulationTask,
-    TaskTimeoutError,
-)
 
-__all__ += ["ContactError", "ContactLostError", "ManipulationSettings", "ManipulationTask",
-            "PushPlanner", "SearchSettings", "TaskPlan", "TaskTimeoutError"]
+__all__ += ["PushPlanner", "SearchSettings", "TaskPlan"]

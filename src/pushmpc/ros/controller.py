@@ -288,7 +288,7 @@ def _write(sc: Scenario, out: Path, logger: Any, plans: list[tuple[float, NDArra
         return summary
     log = logger.arrays()
     summary = summarize(log, sc.controller.Ts)
-    from pushmpc.planning.task import ManipulationTask
+    from pushmpc.task.executive import ManipulationTask
 
     if isinstance(policy, ManipulationTask):
         try:
