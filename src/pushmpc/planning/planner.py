@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pushmpc._schema import param
 from pushmpc.model.params import RobotParams
 from pushmpc.planning.errors import PlanningError, _wrap, fmt_pose
 from pushmpc.planning.faces import FaceKinematics, face_kinematics
@@ -76,45 +77,47 @@ PLAN_MODES = ("auto", "paper")
 
 @dataclass(frozen=True)
 class SearchSettings:
-    """The planner's search (:class:`PushPlanner`); counts, not wall-clock limits, bound it, so
-    a plan is the same on any machine."""
+    """The planner's search (:class:`PushPlanner`; the scenario's ``[planner]`` table).
 
-    mode: str = "auto"
-    """``auto``: search over faces and pushes (the paper's template is one candidate);
-    ``paper``: the paper's three-push template only."""
-    turn_margin: float = 0.75
-    """Fraction of the sticking curvature limit μ/p_x the pushes may use, (0, 1]."""
+    The search is deterministic: the same inputs give the same plan on any machine unless the
+    wall-clock budget cuts it short (``max_expansions`` bounds it by count as well)."""
+
+    mode: str = param("auto", "auto: search over pushes on any face with planned repositioning "
+                      "paths; paper: the paper's three-push template only",
+                      choices=PLAN_MODES)
+    time_budget_s: float = param(3.0, "wall-clock budget of one planning call [s]: the best "
+                                 "plan found by then is returned; none found is a 'not found "
+                                 "within the budget' error", lo=0.05, hi=600.0)
+    improve: bool = param(False, "keep improving the first plan found until time_budget_s "
+                          "runs out (anytime search); false: return the first plan")
+    max_pushes: int = param(8, "most pushes in a plan", lo=1, hi=20)
+    turn_margin: float = param(0.75, "fraction of the sticking curvature limit mu_pusher / p_x "
+                               "that pushes may use", lo=0.05, hi=1.0, lo_open=True)
+    weight: float = param(2.0, "heuristic weight of the best-first search (1: optimal within "
+                          "its pushes, larger: faster first plans)", lo=1.0, hi=10.0)
+    max_expansions: int = param(20000, "most search states expanded per planning call",
+                                lo=1, hi=10_000_000)
     spacing: float = 0.2
-    """Grid spacing of the two-push search's intermediate poses [m]."""
     headings: int = 16
-    """Headings of the intermediate poses (plus the start's and the goal's)."""
     words: int = 3
-    """Dubins words kept per push in the two-push search (the shortest ones)."""
     roadmap_spacing: float = 0.5
-    """Grid spacing of the roadmap of three-or-more-push plans [m]."""
     roadmap_headings: int = 8
-    """Headings of the roadmap poses."""
-    max_pushes: int = 6
-    """Most pushes in a plan."""
-    max_expansions: int = 600
-    """Most states expanded by the many-push search (:mod:`pushmpc.planning.astar`)."""
     max_checks: int = 400
-    """Most candidate verifications (pushes and repositionings swept against the room)."""
     roadmap_iterations: int = 60
-    """Most lazy re-solves of the roadmap search."""
-    region_margin: float = 2.0
-    """Without walls: the search region is the start's and goal's bounding box grown by this
-    [m]."""
-    refine: bool = True
-    """Refine the winner's intermediate poses by a local pattern search."""
-    delta: float = 0.01
-    """Largest vertex displacement between two footprint samples of a sweep [m]."""
+    region_margin: float = param(2.0, "without walls: the search region is the start's and "
+                                 "goal's bounding box grown by this [m]", lo=0.0, hi=100.0)
+    refine: bool = param(True, "shorten each planned push to the shortest collision-free push "
+                         "on its face between the same poses")
+    delta: float = param(0.01, "largest vertex displacement between two footprint samples of a "
+                         "swept check [m]", lo=0.001, hi=0.05)
 
     def __post_init__(self) -> None:
         if self.mode not in PLAN_MODES:
             raise PlanningError(f"mode: {self.mode!r}; choose one of {', '.join(PLAN_MODES)}")
         if not 1 <= self.max_pushes <= 20:
             raise PlanningError(f"max_pushes: must be in [1, 20], got {self.max_pushes}")
+        if not (math.isfinite(self.time_budget_s) and self.time_budget_s > 0.0):
+            raise PlanningError(f"time_budget_s: must be > 0, got {self.time_budget_s}")
 
 
 def push_length(action: PushAction) -> float:
@@ -271,6 +274,28 @@ class PushPlanner:
         if c < w.clearance - 1e-9:
             return None
         return replace(rp, workspace_clearance=c)
+
+    def relaxed(self, start: ArrayLike, robot_pose: ArrayLike | None = None,
+                current_face: str | None = None) -> Workspace:
+        """The room with the clearance lowered to what the measured poses keep, if less
+        (re-planning must not fail because tracking left a millimetre less than planned)."""
+        return self._relaxed(np.asarray(start, dtype=float).reshape(3), robot_pose, current_face)
+
+    def repositioning(self, robot_pose: ArrayLike, object_pose: ArrayLike, face: str,
+                      ws: Workspace | None = None, *, t0: float = 0.0,
+                      deadline: float | None = None,
+                      prefer: int = 0) -> Repositioning | None:
+        """The robot's manoeuvre from ``robot_pose`` to the contact with ``face`` of the package
+        at ``object_pose``, checked against the room ``ws`` (default: the planner's), or None
+        when none is found (before ``deadline``, a :func:`time.perf_counter` value).
+        ``prefer`` (+1/−1) is tried first where the manoeuvre has a way around."""
+        dirs = [prefer] if prefer else []
+        dirs += [d for d in (1, -1) if d not in dirs]
+        for d in dirs:
+            rp = self.check_repositioning(robot_pose, object_pose, face, d, ws, t0=t0)
+            if rp is not None:
+                return rp
+        return None
 
     def fallback_repositioning(self, robot_pose: ArrayLike, object_pose: ArrayLike,
                                face: str, direction: int, t0: float) -> Repositioning:
