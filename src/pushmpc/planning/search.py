@@ -1,555 +1,521 @@
-"""The planner's search: one- and two-push candidates, branch-and-bound verification and the
-refinement of intermediate poses (the strategy is described in :mod:`pushmpc.planning.planner`).
+"""Best-first search over sticking pushes on any face, with planned repositionings.
+
+The search follows Lynch & Mason, "Stable pushing: mechanics, controllability, and planning"
+(IJRR 1996) — best-first over stable pushes on several edges among obstacles — with the robot's
+moves between pushes planned as in ReloPush (Ahn et al. 2024: Dubins pushes, a path planner for
+the repositioning), over the package's full pose (x, y, θ) in a room with obstacles.
+
+A state is the package's pose and the face the robot touches. From a state the search may
+
+* **push on** with a primitive (:mod:`pushmpc.planning.primitives`: straights of several
+  lengths, arcs left and right at the face's sticking radius and at twice it), tested against
+  the room in one vectorised call; consecutive primitives on one face form one push;
+* **shoot** to the goal with the shortest collision-free Dubins push on the face (the
+  analytic expansion of Hybrid A*: the exact shortest push between two poses on a face);
+* **switch** to another face: the robot's repositioning path from the face it leaves to the
+  next one, costed *lazily* — by a lower bound when the state is generated, by the planned path
+  (:meth:`~pushmpc.planning.problem.PushProblem.repositioning`) when it is first popped, and
+  dropped if there is none.
+
+States are ranked by ``g + w·h`` (weighted A*: ``g`` the nominal time so far, ``h`` a lower
+bound on the time to go: the package must still travel ``max(d, r_min·|Δθ|)`` — a path whose
+curvature is at most ``1/r_min`` turns by at most its length over ``r_min`` — at the push
+speed); duplicates are pruned on a grid of 0.1 m and 32 headings per face. A plan is verified
+again with the exact swept-footprint distances before it is returned. The search is anytime:
+``SearchSettings.improve`` keeps it going after the first plan, pruning every state that cannot
+beat the best plan, until ``time_budget_s``; otherwise the first plan is returned.
 """
 
 from __future__ import annotations
 
 import heapq
-import itertools
 import math
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+import time
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pushmpc.planning.dubins import WORDS
-from pushmpc.planning.errors import PlanningError, _unit, _wrap, fmt_pose
-from pushmpc.planning.extent import push_vertices, swept_bbox
+from pushmpc.model.params import Segment
+from pushmpc.planning.errors import PlanningError, _wrap
+from pushmpc.planning.extent import inside_walls, push_vertices, swept_bbox
+from pushmpc.planning.primitives import Primitive
+from pushmpc.planning.problem import PushProblem, TaskPlan, push_length
 from pushmpc.planning.pushes import FACES, PushAction
-from pushmpc.planning.repo_oracle import RepoOracle
 from pushmpc.planning.repositioning import Repositioning
+from pushmpc.planning.sweeps import push_footprints
 from pushmpc.planning.workspace import Workspace
 
-if TYPE_CHECKING:
-    from pushmpc.planning.planner import PushPlanner, TaskPlan
+__all__ = ["SearchOutcome", "best_first", "search_region"]
 
-__all__ = ["Verifier", "dense_poses", "plan_search", "refine_plan", "search_region"]
-
+_CELL = 0.1
+_HEADING_BINS = 32
+_BATCH = 8
 FACE_LIST = tuple(FACES)
 
 
-def search_region(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
+@dataclass
+class _Node:
+    pose: NDArray[np.float64]
+    face: str | None
+    """The face the robot touches (None: the robot is free, at ``robot``)."""
+    g: float
+    in_push: bool
+    """Reached by a push (a further primitive continues the same push)."""
+    pushes: int
+    parent: int
+    edge: tuple[Any, ...]
+    robot: NDArray[np.float64] | None = None
+    """The robot's pose where it is not at ``face``'s nominal contact (the roots)."""
+    verified: bool = True
+    goal: bool = False
+    bound: float = 0.0
+    est: float = math.nan
+    """The search's guide to the goal [s] (:meth:`_Search.estimate`)."""
+
+
+@dataclass
+class SearchOutcome:
+    """What :func:`best_first` found: the best plan (or None) and how the search went."""
+
+    plan: TaskPlan | None
+    expansions: int = 0
+    repositionings_planned: int = 0
+    repositionings_failed: int = 0
+    stopped: str = "exhausted"
+    """``exhausted`` (nothing left to expand), ``budget`` (time), ``expansions``
+    (``max_expansions``), ``first`` (the first plan was kept)."""
+    tried: list[NDArray[np.float64]] = field(default_factory=list)
+    root_moves: int = 0
+    """Moves (pushes or switches) found from the start: 0 means the package cannot move."""
+
+
+def search_region(pl: PushProblem, s: NDArray[np.float64], g: NDArray[np.float64],
                   ws: Workspace) -> tuple[float, float, float, float]:
-    """Where the object's centre may go: the room shrunk by half the box's smaller side and the
-    clearance, or the start's and goal's bounding box grown by ``region_margin``."""
+    """Where the package's centre may go: the room, or without walls the start's and goal's
+    bounding box grown by ``region_margin``."""
     if ws.bounds is not None:
-        m = 0.5 * min(pl.size) + ws.clearance
-        x0, y0, x1, y1 = ws.bounds
-        return (x0 + m, y0 + m, x1 - m, y1 - m)
+        return ws.bounds
     m = pl.settings.region_margin
     return (min(s[0], g[0]) - m, min(s[1], g[1]) - m, max(s[0], g[0]) + m,
             max(s[1], g[1]) + m)
 
 
-def _axis(lo: float, hi: float, h: float) -> NDArray[np.float64]:
-    if hi < lo:
-        return np.zeros(0)
-    n = math.floor((hi - lo) / h + 1e-9)
-    off = 0.5 * ((hi - lo) - n * h)
-    return np.asarray(lo + off + h * np.arange(n + 1), dtype=np.float64)
+def _key(pose: NDArray[np.float64], face: str | None, in_push: bool) -> tuple[Any, ...]:
+    k = round(_wrap(float(pose[2])) / (2.0 * math.pi / _HEADING_BINS)) % _HEADING_BINS
+    return (round(float(pose[0]) / _CELL), round(float(pose[1]) / _CELL), k, face, in_push)
 
 
-def _headings(n: int, extra: tuple[float, ...]) -> NDArray[np.float64]:
-    hs = [_wrap(2.0 * math.pi * k / n) for k in range(n)]
-    for e in extra:
-        if all(abs(_wrap(e - h)) > 1e-6 for h in hs):
-            hs.append(_wrap(e))
-    return np.array(hs)
+class _Search:
+    """One planning call's search state (module docstring)."""
 
+    def __init__(self, pl: PushProblem, s: NDArray[np.float64], g: NDArray[np.float64],
+                 ws: Workspace, robot_pose: ArrayLike | None, current_face: str | None,
+                 deadline: float) -> None:
+        self.pl, self.s, self.g, self.ws = pl, s, g, ws
+        self.deadline = deadline
+        self.room = pl.room(ws)
+        self.prims = pl.primitives
+        self.region = search_region(pl, s, g, ws)
+        st = pl.settings
+        self.w = st.weight
+        self.r_min = min(k.radius for k in pl.faces.values())
+        self.switch = pl.switch_times()
+        self.min_switch = min(self.switch.values())
+        self.vertices = {f: push_vertices(k, pl.robot_local, pl.box_local)
+                         for f, k in pl.faces.items()}
+        self.nodes: list[_Node] = []
+        self.heap: list[tuple[float, float, int]] = []
+        self.best_g: dict[tuple[Any, ...], float] = {}
+        self.out = SearchOutcome(None)
+        self.best: TaskPlan | None = None
+        self._roots(robot_pose, current_face)
 
-def dense_poses(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
-                ws: Workspace) -> NDArray[np.float64]:
-    """Intermediate poses of the two-push search (planner docstring), box-clear only."""
-    st = pl.settings
-    x0, y0, x1, y1 = search_region(pl, s, g, ws)
-    xs, ys = _axis(x0, x1, st.spacing), _axis(y0, y1, st.spacing)
-    hs = _headings(st.headings, (float(s[2]), float(g[2])))
-    X, Y, H = np.meshgrid(xs, ys, hs, indexing="ij")
-    parts = [np.stack([X.ravel(), Y.ravel(), H.ravel()], axis=1)]
-    # Straight first or last pushes: poses on the lines through the start and the goal along
-    # each face's push direction, and the lines' intersections.
-    reach = math.hypot(x1 - x0, y1 - y0)
-    t = st.spacing * np.arange(1, int(reach / st.spacing) + 1)
-    lines = []
-    for a in (FACES[f] for f in FACE_LIST):
-        us, ug = _unit(s[2] + a), _unit(g[2] + a)
-        lines.append(np.stack([s[0] + t * us[0], s[1] + t * us[1], np.full_like(t, s[2])], 1))
-        lines.append(np.stack([g[0] - t * ug[0], g[1] - t * ug[1], np.full_like(t, g[2])], 1))
-    parts.extend(lines)
-    for a, b in itertools.product(FACES.values(), repeat=2):
-        us, ug = _unit(s[2] + a), _unit(g[2] + b)
-        M = np.array([[us[0], ug[0]], [us[1], ug[1]]])
-        if abs(np.linalg.det(M)) < 1e-9:
-            continue
-        ts, tg = np.linalg.solve(M, g[:2] - s[:2])
-        if ts > 1e-6 and tg > 1e-6:
-            p = s[:2] + ts * us
-            parts.append(np.array([[p[0], p[1], s[2]], [p[0], p[1], g[2]]]))
-    D = np.concatenate(parts, axis=0)
-    inside = (D[:, 0] >= x0) & (D[:, 0] <= x1) & (D[:, 1] >= y0) & (D[:, 1] <= y1)
-    D = D[inside]
-    far = (np.hypot(D[:, 0] - s[0], D[:, 1] - s[1]) > 1e-6) & \
-        (np.hypot(D[:, 0] - g[0], D[:, 1] - g[1]) > 1e-6)
-    D = D[far]
-    return D[pl.box_clear(D, ws)]
+    # ------------------------------------------------------------------ bookkeeping
+    def fitting_words(self, poses: NDArray[np.float64],
+                      face: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Dubins lengths (m, 6) from ``poses`` to the goal on ``face``, ``inf`` where the
+        word's swept bounding box leaves the walls (exact, :mod:`~pushmpc.planning.extent`),
+        and the words' pieces (m, 6, 3)."""
+        kin = self.pl.faces[face]
+        lengths, pieces = kin.lengths(poses, self.g)
+        if self.ws.bounds is not None:
+            q0 = kin.robot_poses(poses)
+            words = np.broadcast_to(np.arange(6), lengths.shape)
+            box = swept_bbox(q0[:, None, :], words, pieces, kin.radius, self.vertices[face])
+            lengths = np.where(inside_walls(box, self.ws), lengths, np.inf)
+        return lengths, pieces
 
+    def estimate(self, poses: NDArray[np.float64], faces: list[str | None],
+                 in_push: NDArray[np.bool_]) -> tuple[NDArray[np.float64],
+                                                     NDArray[np.float64],
+                                                     NDArray[np.int64],
+                                                     NDArray[np.float64]]:
+        """The search's guide (m,) for states at ``poses`` (m, 3) on ``faces``: the time of
+        the shortest Dubins push to the goal that stays inside the walls (exact,
+        :mod:`~pushmpc.planning.extent`), on the state's face or after a switch — as Hybrid A*
+        ranks by the obstacle-free Reeds–Shepp distance — or, where there is none, the lower
+        bound :meth:`h` plus two face switches; not a lower bound in general.
 
-class Verifier:
-    """Cached verification of the pieces of candidate plans (pushes, repositionings), counting
-    how many sweeps it ran."""
+        Also returns, per state, the length, word and pieces of the shortest fitting push on
+        its own face (``inf`` where none), for the goal shots."""
+        pl = self.pl
+        m = poses.shape[0]
+        fidx = np.array([-1 if f is None else FACE_LIST.index(f) for f in faces])
+        best = np.array([self.h_pose(p, False) for p in poses]) + 2.0 * self.min_switch
+        own_len = np.full(m, np.inf)
+        own_word = np.zeros(m, dtype=np.int64)
+        own_pieces = np.full((m, 3), np.nan)
+        rows = np.arange(m)
+        for gi, f in enumerate(FACE_LIST):
+            lengths, pieces = self.fitting_words(poses, f)
+            w = np.argmin(lengths, axis=1)
+            L = lengths[rows, w]
+            same = fidx == gi
+            own_len = np.where(same, L, own_len)
+            own_word = np.where(same, w, own_word)
+            own_pieces[same] = pieces[rows[same], w[same]]
+            t = L / pl.speed
+            sw = np.array([0.0 if (fi == gi or fi < 0) else self.switch[FACE_LIST[fi], f]
+                           for fi in fidx])
+            t = t + np.where(same & in_push, 0.0, pl.push_overhead) + sw
+            best = np.minimum(best, t)
+        at_goal = (np.hypot(poses[:, 0] - self.g[0], poses[:, 1] - self.g[1]) < 1e-9) & \
+            (np.abs(np.pi - (np.pi - (poses[:, 2] - self.g[2])) % (2 * np.pi)) < 1e-9)
+        return np.where(at_goal, 0.0, best), own_len, own_word, own_pieces
 
-    def __init__(self, pl: PushPlanner, s: NDArray[np.float64], ws: Workspace,
-                 robot_pose: ArrayLike | None, current_face: str | None) -> None:
-        self.pl, self.s, self.ws = pl, s, ws
-        self.robot_pose, self.current_face = robot_pose, current_face
-        self.checks = 0
-        self._cache: dict[Any, Any] = {}
-        self.oracle = RepoOracle(pl.robot, pl.size, pl.reposition, ws, pl.settings.delta)
-        self._verts: dict[str, NDArray[np.float64]] = {}
+    def h(self, n: _Node) -> float:
+        """An admissible lower bound on the time to go (module docstring)."""
+        return self.h_pose(n.pose, n.in_push)
 
-    def manoeuvres(self, key: Any, pose: NDArray[np.float64]) -> dict[tuple[str, str, int],
-                                                                      bool]:
-        """Which nominal manoeuvres fit at ``pose`` (:class:`RepoOracle`, cached)."""
-        k = ("oracle", key)
-        if k not in self._cache:
-            self.checks += 1
-            self._cache[k] = self.oracle.combos_ok(self.oracle.piece_ok(pose))
-        return self._cache[k]  # type: ignore[no-any-return]
+    def h_pose(self, pose: NDArray[np.float64], in_push: bool) -> float:
+        d = math.hypot(float(pose[0] - self.g[0]), float(pose[1] - self.g[1]))
+        dth = abs(_wrap(float(pose[2] - self.g[2])))
+        length = max(d, self.r_min * dth)
+        if length < 1e-9:
+            return 0.0
+        return length / self.pl.speed + (0.0 if in_push else self.pl.push_overhead)
 
-    def boxes(self, items: list[tuple[Any, str, NDArray[np.float64], int,
-                                      NDArray[np.float64]]]) -> list[NDArray[np.float64]]:
-        """Swept bounding boxes of Dubins pushes ``(key, face, start, word, pieces)``,
-        computed together per face (cached by key)."""
-        todo: dict[str, list[tuple[Any, NDArray[np.float64], int, NDArray[np.float64]]]] = {}
-        for key, face, start, word, pieces in items:
-            if ("box", key) not in self._cache:
-                todo.setdefault(face, []).append((key, start, word, pieces))
-        for face, rows in todo.items():
-            kin = self.pl.faces[face]
-            if face not in self._verts:
-                self._verts[face] = push_vertices(kin, self.pl._robot_local,
-                                                  self.pl._box_local)
-            starts = np.array([r[1] for r in rows], dtype=float)
-            words = np.array([r[2] for r in rows], dtype=np.int64)
-            pieces = np.array([r[3] for r in rows], dtype=float)
-            box = swept_bbox(kin.robot_poses(starts), words, pieces, kin.radius,
-                             self._verts[face])
-            for (key, *_), b in zip(rows, box, strict=True):
-                self._cache[("box", key)] = b
-        return [self._cache[("box", it[0])] for it in items]
+    def add(self, n: _Node) -> None:
+        if not n.goal:
+            key = _key(n.pose, n.face, n.in_push)
+            if n.g >= self.best_g.get(key, math.inf) - 1e-9:
+                return
+            if n.verified:
+                self.best_g[key] = n.g
+        if self.best is not None and n.g + (0.0 if n.goal else self.h(n)) >= \
+                self.best.duration - 1e-9:
+            return
+        self.nodes.append(n)
+        if n.goal:
+            f = n.g
+        else:
+            if math.isnan(n.est):
+                n.est = float(self.estimate(n.pose[None], [n.face],
+                                            np.array([n.in_push]))[0][0])
+            f = n.g + self.w * n.est
+        heapq.heappush(self.heap, (f, n.g, len(self.nodes) - 1))
 
-    def push(self, key: Any, make: Callable[[], PushAction | None],
-             box: NDArray[np.float64] | None = None) -> tuple[PushAction, float] | None:
-        """The push ``make()`` builds, with its clearance, or None if blocked (cached).
+    def robot_at(self, n: _Node) -> NDArray[np.float64]:
+        if n.robot is not None:
+            return n.robot
+        assert n.face is not None
+        return self.pl.faces[n.face].robot_poses(n.pose)
 
-        ``box``, the push's swept bounding box (:meth:`boxes`), decides the walls exactly and
-        clears the obstacles whose bounding boxes are farther than the clearance; only pushes
-        that come closer to an obstacle are swept in full (:meth:`PushPlanner.check_push`)."""
-        if key in self._cache:
-            return self._cache[key]  # type: ignore[no-any-return]
-        out = None
-        if box is not None:
-            walls = self.ws.box_wall_distance(box)
-            if walls < self.ws.clearance - 1e-9:
-                self._cache[key] = None
-                return None
-            gap = self.ws.box_obstacle_gap(box)
-        action = make()
-        if action is not None:
-            if box is not None and gap >= self.ws.clearance:
-                out = (action, min(walls, gap))
+    def _roots(self, robot_pose: ArrayLike | None, current_face: str | None) -> None:
+        s = self.s
+        if robot_pose is None and current_face is None:
+            # the start of a task: the robot is placed touching the first push's face
+            for f in FACES:
+                if self.pl.robot_clear(s[None], f, self.ws)[0]:
+                    self.add(_Node(s, f, 0.0, False, 0, -1, ("placed",)))
+            return
+        rp = None if robot_pose is None else np.asarray(robot_pose, dtype=float).reshape(3)
+        self.add(_Node(s, current_face, 0.0, False, 0, -1, ("root",), robot=rp))
+
+    # ------------------------------------------------------------------ expansion
+    def _start_cost(self, n: _Node) -> tuple[float, int]:
+        return (0.0, n.pushes) if n.in_push else (self.pl.push_overhead, n.pushes + 1)
+
+    def expand(self, batch: list[int]) -> list[int]:
+        """Children of the nodes ``batch`` (pushed on, shot, switched), in one vectorised pass
+        per face; returns each node's number of moves."""
+        pl = self.pl
+        moves = [0] * len(batch)
+        kids: list[tuple[int, int, NDArray[np.float64], Primitive]] = []
+        by_face: dict[str, list[int]] = {}
+        for b, i in enumerate(batch):
+            n = self.nodes[i]
+            if n.face is not None and (n.in_push or n.pushes < pl.settings.max_pushes):
+                by_face.setdefault(n.face, []).append(b)
+        x0, y0, x1, y1 = self.region
+        for f, members in by_face.items():
+            poses = np.stack([self.nodes[batch[b]].pose for b in members])
+            ok = self.prims.clear_many(poses, f, self.room)
+            ends = self.prims.ends_many(poses, f)
+            ok &= (ends[..., 0] >= x0) & (ends[..., 0] <= x1) & \
+                (ends[..., 1] >= y0) & (ends[..., 1] <= y1)
+            prims = self.prims.by_face[f]
+            for r, b in enumerate(members):
+                for k in np.flatnonzero(ok[r]):
+                    kids.append((b, batch[b], ends[r, k], prims[k]))
+                    moves[b] += 1
+        # the expanded nodes' own goal shots (a start or a switch node) and their children's
+        shooters = [(b, i) for b, i in enumerate(batch)
+                    if self.nodes[i].face is not None and not self.nodes[i].in_push
+                    and self.nodes[i].pushes < pl.settings.max_pushes]
+        poses = [self.nodes[i].pose for _, i in shooters] + [k[2] for k in kids]
+        if poses:
+            P = np.stack(poses)
+            faces = [self.nodes[i].face for _, i in shooters] + [k[3].face for k in kids]
+            in_push = np.array([False] * len(shooters) + [True] * len(kids))
+            est, L, W, pieces = self.estimate(P, faces, in_push)
+            ns = len(shooters)
+            for j, (b, i) in enumerate(shooters):
+                moves[b] += self._shot(i, self.nodes[i], L[j], W[j], pieces[j])
+            for j, (_, i, end, prim) in enumerate(kids):
+                n = self.nodes[i]
+                extra, count = self._start_cost(n)
+                child = _Node(end, prim.face, n.g + prim.robot_length / pl.speed + extra, True,
+                              count, i, ("prim", prim), est=float(est[ns + j]))
+                before = len(self.nodes)
+                self.add(child)
+                if len(self.nodes) > before:
+                    self._shot(len(self.nodes) - 1, child, L[ns + j], W[ns + j],
+                               pieces[ns + j])
+        for b, i in enumerate(batch):
+            n = self.nodes[i]
+            if (n.in_push or n.edge[0] == "root") and n.pushes < pl.settings.max_pushes:
+                moves[b] += self.switches(i, n)
+        return moves
+
+    def _shot(self, i: int, n: _Node, length: float, word: int,
+              pieces: NDArray[np.float64]) -> int:
+        """A goal node for the shortest fitting Dubins push to the goal from node ``i`` on its
+        face; its sweep is checked against the obstacles when it is popped
+        (:meth:`verify_shot`)."""
+        if not math.isfinite(length):
+            return 0
+        extra, count = self._start_cost(n)
+        cost = n.g + float(length) / self.pl.speed + extra
+        self.add(_Node(self.g.copy(), n.face, cost, True, count, i,
+                       ("shot", (int(word), pieces)), goal=True, verified=False))
+        return 1
+
+    def verify_shot(self, i: int) -> bool:
+        """Build and sweep-check the Dubins push of goal node ``i``."""
+        n = self.nodes[i]
+        parent = self.nodes[n.parent]
+        assert n.face is not None
+        w, pieces = n.edge[1]
+        action = self.pl.faces[n.face].action(parent.pose, w, pieces)
+        e = action.end - self.g
+        if math.hypot(e[0], e[1]) > 1e-6 or abs(_wrap(float(e[2]))) > 1e-6:
+            return False
+        rc, bc = push_footprints(action, self.pl.robot, self.pl.size,
+                                 2.0 * self.pl.settings.delta)
+        if not (self.room.sweep_clear(rc) and self.room.sweep_clear(bc)):
+            return False
+        n.edge = ("shot", action)
+        n.verified = True
+        return True
+
+    def switches(self, i: int, n: _Node) -> int:
+        """Lazy switch nodes to the other faces where the robot fits (:meth:`verify_switch`
+        plans the repositioning when one is popped)."""
+        rp = self.robot_at(n)
+        found = 0
+        for f in FACES:
+            if f == n.face or not self.pl.robot_clear(n.pose[None], f, self.ws)[0]:
+                continue
+            lb = self.pl.repositioning_bound(rp, n.pose, f,
+                                             None if n.robot is not None else n.face)
+            if not math.isfinite(lb):
+                continue
+            found += 1
+            self.add(_Node(n.pose, f, n.g + lb, False, n.pushes, i, ("switch", None),
+                           verified=False, bound=lb))
+        return found
+
+    def verify_switch(self, i: int) -> bool:
+        """Plan the repositioning of an unverified switch; True when the node is ready."""
+        n = self.nodes[i]
+        parent = self.nodes[n.parent]
+        assert n.face is not None
+        self.out.repositionings_planned += 1
+        rp = self.pl.repositioning(self.robot_at(parent), n.pose, n.face, self.ws,
+                                   deadline=self.deadline)
+        if rp is None:
+            self.out.repositionings_failed += 1
+            return False
+        n.edge = ("switch", rp)
+        n.verified = True
+        true_g = parent.g + rp.duration
+        key = _key(n.pose, n.face, n.in_push)
+        if true_g >= self.best_g.get(key, math.inf) - 1e-9:
+            return False
+        if true_g > n.g + 1e-6:  # dearer than its bound: back in the queue at its true cost
+            n.g = true_g
+            self.add(n)
+            return False
+        self.best_g[key] = true_g
+        return True
+
+    # ------------------------------------------------------------------ plans
+    def reconstruct(self, i: int) -> tuple[list[PushAction], list[Repositioning | None]]:
+        chain = []
+        while i >= 0:
+            chain.append(self.nodes[i])
+            i = self.nodes[i].parent
+        chain.reverse()
+        pushes: list[PushAction] = []
+        repos: list[Repositioning | None] = []
+        segs: list[Segment] = []
+        start: NDArray[np.float64] | None = None
+        face: str | None = None
+        pending: Repositioning | None = None
+        prev = chain[0]
+
+        def close() -> None:
+            nonlocal segs, start
+            if segs and start is not None and face is not None:
+                kin = self.pl.faces[face]
+                pushes.append(PushAction(face, tuple(_merge(segs)),
+                                         (float(start[0]), float(start[1]), float(start[2])),
+                                         kin.d, kin.push_size))
+            segs, start = [], None
+
+        for node in chain[1:]:
+            kind = node.edge[0]
+            if kind == "switch":
+                close()
+                pending = node.edge[1]
             else:
-                self.checks += 1
-                c = self.pl.check_push(action, self.ws)
-                out = None if c is None else (action, c)
-        self._cache[key] = out
+                if not prev.in_push:
+                    close()
+                    start = prev.pose
+                    face = node.face
+                    repos.append(pending)
+                    pending = None
+                piece = node.edge[1]
+                segs.extend(piece.segments)
+            prev = node
+        close()
+        return pushes, repos
+
+    def finish(self, i: int) -> TaskPlan | None:
+        """Verify the plan ending at goal node ``i`` exactly (and refine it)."""
+        pushes, repos = self.reconstruct(i)
+        pl = self.pl
+        clears = []
+        for k, p in enumerate(pushes):
+            if pl.settings.refine:
+                better = _shortest_on_face(pl, p, self.ws)
+                if better is not None:
+                    pushes[k] = p = better
+            c = pl.check_push(p, self.ws)
+            if c is None:
+                return None
+            clears.append(c)
+        return pl.assemble(pushes, repos, clears, "auto", {})
+
+    # ------------------------------------------------------------------ loop
+    def run(self) -> SearchOutcome:
+        st = self.pl.settings
+        out = self.out
+        while self.heap:
+            if time.perf_counter() > self.deadline:
+                out.stopped = "budget"
+                break
+            if out.expansions >= st.max_expansions:
+                out.stopped = "expansions"
+                break
+            batch: list[int] = []
+            done = False
+            while self.heap and len(batch) < _BATCH:
+                _, _, i = heapq.heappop(self.heap)
+                n = self.nodes[i]
+                if self.best is not None and n.g + (0.0 if n.goal else self.h(n)) >= \
+                        self.best.duration - 1e-9:
+                    continue
+                if n.goal:
+                    if not n.verified and not self.verify_shot(i):
+                        continue
+                    plan = self.finish(i)
+                    if plan is None:
+                        continue
+                    if self.best is None or plan.duration < self.best.duration:
+                        self.best = plan
+                    if not st.improve:
+                        out.stopped = "first"
+                        done = True
+                        break
+                    continue
+                if not n.verified and not self.verify_switch(i):
+                    continue
+                if n.g > self.best_g.get(_key(n.pose, n.face, n.in_push), math.inf) + 1e-9:
+                    continue
+                batch.append(i)
+                if batch and self.heap and self.heap[0][0] > \
+                        self.nodes[batch[0]].g + self.w * self.nodes[batch[0]].est + 1e-9 \
+                        and self.nodes[self.heap[0][2]].goal:
+                    break  # a goal candidate is next: expand what we have first
+            if done:
+                break
+            if not batch:
+                continue
+            out.expansions += len(batch)
+            for i in batch:
+                if len(out.tried) < 4000:
+                    out.tried.append(self.nodes[i].pose)
+            moves = self.expand(batch)
+            for i, mv in zip(batch, moves, strict=True):
+                if self.nodes[i].parent < 0:
+                    out.root_moves += mv
+        out.plan = self.best
         return out
 
-    def first_repo(self, face: str, dirs: tuple[int, ...]) -> Repositioning | bool | None:
-        """The manoeuvre before a first push on ``face`` (None: none needed; False: blocked)."""
-        for d in dirs:
-            key = ("r0", face, d)
-            if key not in self._cache:
-                self.checks += 1
-                self._cache[key] = self.pl.first_repositioning(
-                    self.s, self.robot_pose, self.current_face, face, d, self.ws)
-            out = self._cache[key]
-            if out is not False:
-                return out  # type: ignore[no-any-return]
-        return False
 
-    def repo(self, key: Any, pose: NDArray[np.float64], f: str, g: str,
-             direction: int) -> Repositioning | None:
-        """The manoeuvre at object pose ``pose`` from face ``f`` to ``g`` (cached)."""
-        k = (key, f, g, direction)
-        if k not in self._cache:
-            self.checks += 1
-            rp = self.pl.faces[f].robot_poses(pose)
-            self._cache[k] = self.pl.check_repositioning(rp, pose, g, direction, self.ws)
-        return self._cache[k]  # type: ignore[no-any-return]
-
-
-def _first_dirs(r0: dict[tuple[str, int], float], f: str) -> tuple[int, ...]:
-    return tuple(sorted((1, -1), key=lambda d: r0[f, d]))
-
-
-def plan_search(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
-                ws: Workspace, robot_pose: ArrayLike | None,
-                current_face: str | None) -> TaskPlan:
-    """The search of :mod:`pushmpc.planning.planner` (stages 1–3, then refinement)."""
-    from pushmpc.planning.triple import triple_candidates
-
-    st = pl.settings
-    ver = Verifier(pl, s, ws, robot_pose, current_face)
-    r0 = pl.first_repo_estimates(s, robot_pose, current_face)
-    r0min = {f: min(r0[f, 1], r0[f, -1]) for f in FACE_LIST}
-    fresh = robot_pose is None and current_face is None
-    start_ok = {f: (not fresh) or bool(pl.robot_clear(s[None], f, ws)[0]) for f in FACE_LIST}
-    goal_ok = {f: bool(pl.robot_clear(g[None], f, ws)[0]) for f in FACE_LIST}
-    if not any(start_ok.values()):
-        raise PlanningError(f"start: no face of the package at {fmt_pose(s, 3)} has "
-                            "room for the robot")
-    if not any(goal_ok.values()):
-        raise PlanningError(f"goal: no face of the package at {fmt_pose(g, 3)} has "
-                            "room for the robot to push it there")
-    counter = itertools.count()
-    heap: list[tuple[float, int, str, Any]] = []
-    # 1. one push
-    for f in FACE_LIST:
-        if not (start_ok[f] and goal_ok[f]):
-            continue
-        L, P = pl.faces[f].lengths(s, g)
-        for w in range(6):
-            if np.isfinite(L[w]) and L[w] > 1e-9:
-                heap.append((r0min[f] + float(pl.push_time(L[w])), next(counter), "legs",
-                             [(f, ("s",), s, w, P[w], ("g",), g)]))
-    # the paper's template, verified as a whole
-    if st.max_pushes >= 3:
-        tp = pl.template_plan(s, g, ws, robot_pose, current_face)
-        if not isinstance(tp, str):
-            heap.append((tp.duration, next(counter), "verified", tp))
-    def verify(kind: str, payload: Any) -> TaskPlan | None:
-        legs = _pair_legs(pr, payload, s, g) if kind == "pair" else payload
-        return _verify_legs(pl, ver, legs, r0)
-
-    # a direct push faster than any two-push plan could be ends the search here
-    lower2 = min(r0min.values()) + pl.min_repo_time() + _push_lower_bound(pl, s, g, 2)
-    direct = [h for h in heap if h[2] == "legs" and h[0] < lower2]
-    heapq.heapify(direct)
-    pr: dict[str, Any] = {}
-    quick = _branch_and_bound(direct, verify, ver, st.max_checks) if direct else None
-    if quick is not None and quick.duration <= lower2:
-        quick.stats.update({"checks": ver.checks, "stage": "one push"})
-        return quick
-    # 2. two pushes
-    if st.max_pushes >= 2:
-        pr = _wall_filter(pl, _pair_candidates(pl, s, g, ws, r0min, start_ok, goal_ok,
-                                               keep=12000), s, g, ws, 4000)
-        heap.extend((c, next(counter), "pair", i) for i, c in enumerate(pr["cost"].tolist()))
-    heapq.heapify(heap)
-    best = _branch_and_bound(heap, verify, ver, st.max_checks)
-    stage = "one/two pushes" if best is None or len(best.pushes) <= 2 else "paper template"
-    # 3. three pushes, met in the middle
-    lower3 = min(r0min.values()) + 2 * pl.min_repo_time() + _push_lower_bound(pl, s, g, 3)
-    tr: dict[str, Any] | None = None
-    if st.max_pushes >= 3 and (best is None or lower3 < best.duration - 1e-9):
-        tr = triple_candidates(pl, s, g, ws, r0min, start_ok, goal_ok)
-        if tr is not None and tr.get("table") is not None:
-            heap = [] if best is None else [(best.duration, next(counter), "verified", best)]
-            D, WC, PC, WV, PV = tr["poses"], tr["WC"], tr["PC"], tr["WV"], tr["PV"]
-            for row in tr["table"]:
-                n, fi, m, gi, hi, wm = (int(v) for v in row[1:7])
-                ki, kj = ("t", n), ("t", m)
-                heap.append((float(row[0]), next(counter), "legs", [
-                    (FACE_LIST[fi], ("s",), s, WC[n, fi], PC[n, fi, WC[n, fi]], ki, D[n]),
-                    (FACE_LIST[hi], ki, D[n], wm, row[7:10], kj, D[m]),
-                    (FACE_LIST[gi], kj, D[m], WV[m, gi], PV[m, gi, WV[m, gi]], ("g",), g)]))
-            heapq.heapify(heap)
-            found = _branch_and_bound(heap, verify, ver, ver.checks + st.max_checks)
-            if found is not None and (best is None or found.duration < best.duration - 1e-9):
-                best, stage = found, "three pushes"
-    # 4. many short pushes
-    lower4 = min(r0min.values()) + 3 * pl.min_repo_time() + _push_lower_bound(pl, s, g, 4)
-    if st.max_pushes >= 4 and (best is None or lower4 < best.duration - 1e-9):
-        from pushmpc.planning.astar import astar_search
-
-        found = astar_search(pl, s, g, ws, ver, r0, start_ok, goal_ok,
-                             math.inf if best is None else best.duration, st.max_expansions)
-        if found is not None and (best is None or found.duration < best.duration - 1e-9):
-            best, stage = found, "many pushes"
-    if best is None:
-        why = ""
-        if tr is not None and tr.get("table") is None:
-            why = ("; no push on any face fits the room from the start" if not tr["forward"]
-                   else "; no push on any face fits the room into the goal"
-                   if not tr["backward"] else "")
-        raise PlanningError(
-            f"no plan from {fmt_pose(s, 3)} to {fmt_pose(g, 3)} within the search "
-            f"limits (up to {st.max_pushes} pushes, {ver.checks} candidate checks){why}")
-    if st.refine and len(best.pushes) >= 2 and best.mode == "auto":
-        best = refine_plan(pl, best, s, g, ws, robot_pose, current_face)
-    best.stats.update({"checks": ver.checks, "stage": stage})
-    return best
-
-
-def _push_lower_bound(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
-                      n: int) -> float:
-    """Least pushing time of any ``n``-push plan: the robot turns no tighter than its radius,
-    so the pushes' robot paths total at least ``r |Δθ|``, and the object's centre moves at most
-    ``R / r`` times as far as the robot (``R = √(r² + d²)``); each push adds its ramp and
-    settling time."""
-    r = min(k.radius for k in pl.faces.values())
-    ratio = max(math.hypot(k.radius, k.d) / k.radius for k in pl.faces.values())
-    dist = math.hypot(g[0] - s[0], g[1] - s[1])
-    length = max(dist / ratio, r * abs(_wrap(float(g[2] - s[2]))))
-    return length / pl.speed + n * (pl.ramp_time + pl.settle)
-
-
-def _verify_legs(pl: PushPlanner, ver: Verifier, legs: list[tuple[Any, ...]],
-                 r0: dict[tuple[str, int], float]) -> TaskPlan | None:
-    """Verify a candidate given as legs ``(face, from_key, from_pose, word, pieces, to_key,
-    to_pose)``: each push swept against the room, the manoeuvre before the first push and
-    the ones between pushes (the faster way around that fits first). Cached by pose keys."""
-    pushes, clears = [], []
-    legs = [lg if len(lg) == 8 else (*lg, None) for lg in legs]
-    items = [(("push", face, k0, k1, int(w)), face, p0, int(w), P)
-             for face, k0, p0, w, P, k1, _, _ in legs]
-    missing = [it for it, lg in zip(items, legs, strict=True) if lg[7] is None]
-    got_boxes = iter(ver.boxes(missing))
-    boxes = [lg[7] if lg[7] is not None else next(got_boxes) for lg in legs]
-    if any(ver.ws.box_wall_distance(b) < ver.ws.clearance - 1e-9 for b in boxes):
-        return None
-    for (face, _k0, p0, w, P, _k1, p1, _), item, box in zip(legs, items, boxes, strict=True):
-        def make(face: str = face, p0: Any = p0, w: Any = w, P: Any = P,
-                 p1: Any = p1) -> PushAction | None:
-            return _action(pl, face, p0, int(w), P, p1)
-
-        got = ver.push(item[0], make, box)
-        if got is None:
-            return None
-        pushes.append(got[0])
-        clears.append(got[1])
-    f0 = legs[0][0]
-    rep0 = ver.first_repo(f0, _first_dirs(r0, f0))
-    if rep0 is False:
-        return None
-    repos: list[Repositioning | None] = [rep0 if isinstance(rep0, Repositioning) else None]
-    for (fa, *_), (fb, kb, pb, *_rest) in itertools.pairwise(legs):
-        fits = ver.manoeuvres(kb, pb)
-        mid = None
-        for d in sorted((1, -1), key=lambda d: pl.repo_time(fa, fb, d)):
-            if fits[fa, fb, d]:
-                mid = ver.repo(kb, pb, fa, fb, d)
-                if mid is not None:
-                    break
-        if mid is None:
-            return None
-        repos.append(mid)
-    return pl.assemble(pushes, repos, clears, "auto", {})
-
-
-def _action(pl: PushPlanner, face: str | int, start: NDArray[np.float64], word: int,
-            pieces: NDArray[np.float64], target: NDArray[np.float64]) -> PushAction | None:
-    from pushmpc.planning.planner import _reaches
-
-    f = FACE_LIST[face] if isinstance(face, int) else face
-    try:
-        a = pl.faces[f].action(start, int(word), pieces)
-    except PlanningError:
-        return None
-    return a if _reaches(a, target) else None
-
-
-def _branch_and_bound(heap: list[tuple[float, int, str, Any]],
-                      verify: Callable[[str, Any], TaskPlan | None], ver: Verifier,
-                      max_checks: int) -> TaskPlan | None:
-    """Pop candidates cheapest first; a candidate verified at its estimated cost is optimal
-    among the rest; one verified at a higher cost (the longer way around) is re-queued."""
-    counter = itertools.count(10**9)
-    best: TaskPlan | None = None
-    while heap:
-        cost, _, kind, payload = heapq.heappop(heap)
-        if best is not None and cost >= best.duration - 1e-9:
-            break
-        if kind == "verified":
-            if best is None or payload.duration < best.duration:
-                best = payload
-            continue
-        if ver.checks >= max_checks:
-            if best is not None:
-                break
-            continue
-        plan = verify(kind, payload)
-        if plan is None:
-            continue
-        if plan.duration <= cost + 1e-6:
-            if best is None or plan.duration < best.duration:
-                best = plan
+def _merge(segs: list[Segment]) -> list[Segment]:
+    """Consecutive straights, and consecutive arcs of one radius turning one way, as one."""
+    out: list[Segment] = []
+    for s in segs:
+        if out and s.kind == out[-1].kind == "line":
+            out[-1] = Segment("line", length=out[-1].length + s.length)
+        elif out and s.kind == out[-1].kind == "arc" and s.radius == out[-1].radius and \
+                (s.angle_deg > 0) == (out[-1].angle_deg > 0):
+            out[-1] = Segment("arc", radius=s.radius, angle_deg=out[-1].angle_deg + s.angle_deg)
         else:
-            heapq.heappush(heap, (plan.duration, next(counter), "verified", plan))
-    return best
+            out.append(s)
+    return out
 
 
-def _pair_candidates(pl: PushPlanner, s: NDArray[np.float64], g: NDArray[np.float64],
-                     ws: Workspace, r0min: dict[str, float], start_ok: dict[str, bool],
-                     goal_ok: dict[str, bool], keep: int = 4000) -> dict[str, Any]:
-    """Cheapest two-push candidates (index ``(n, f, word1, g, word2)`` into the pose and piece
-    arrays), by estimated time."""
-    st = pl.settings
-    D = dense_poses(pl, s, g, ws)
-    N, k = len(D), st.words
-    nf = len(FACE_LIST)
-    L1 = np.empty((N, nf, 6))
-    L2 = np.empty((N, nf, 6))
-    P1 = np.empty((N, nf, 6, 3))
-    P2 = np.empty((N, nf, 6, 3))
-    rok = np.empty((N, nf), dtype=bool)
-    for i, f in enumerate(FACE_LIST):
-        kin = pl.faces[f]
-        L1[:, i], P1[:, i] = kin.lengths(s[None], D)
-        L2[:, i], P2[:, i] = kin.lengths(D, g[None])
-        rok[:, i] = pl.robot_clear(D, f, ws)
-    L1 = np.where(L1 > 1e-9, L1, np.inf)
-    L2 = np.where(L2 > 1e-9, L2, np.inf)
-    o1 = np.argsort(L1, axis=-1)[..., :k]
-    o2 = np.argsort(L2, axis=-1)[..., :k]
-    T1 = pl.push_time(np.take_along_axis(L1, o1, -1))  # (N, nf, k)
-    T2 = pl.push_time(np.take_along_axis(L2, o2, -1))
-    R0 = np.array([r0min[f] if start_ok[f] else np.inf for f in FACE_LIST])
-    Rm = np.array([[min(pl.repo_time(f, gg, 1), pl.repo_time(f, gg, -1)) if f != gg else np.inf
-                    for gg in FACE_LIST] for f in FACE_LIST])
-    gok = np.array([0.0 if goal_ok[f] else np.inf for f in FACE_LIST])
-    first = np.where(rok, 0.0, np.inf)[:, :, None] + T1 + R0[None, :, None]   # (N, nf, k)
-    second = np.where(rok, 0.0, np.inf)[:, :, None] + T2 + gok[None, :, None]
-    cost = (first[:, :, :, None, None] + Rm[None, :, None, :, None]
-            + second[:, None, None, :, :])  # (N, nf, k, nf, k)
-    flat = cost.ravel()
-    fin = np.flatnonzero(np.isfinite(flat))
-    if fin.size > keep:
-        fin = fin[np.argpartition(flat[fin], keep)[:keep]]
-    fin = fin[np.argsort(flat[fin], kind="stable")]
-    ni, fi, ki, gi, kj = np.unravel_index(fin, cost.shape)
-    w1 = o1[ni, fi, ki]
-    w2 = o2[ni, gi, kj]
-    return {"cost": flat[fin], "index": np.stack([ni, fi, w1, gi, w2], axis=1), "poses": D,
-            "P1": P1, "P2": P2}
+def _shortest_on_face(pl: PushProblem, p: PushAction, ws: Workspace) -> PushAction | None:
+    """The shortest collision-free push on ``p``'s face between its start and end, if it is
+    shorter than ``p`` (a Dubins path: the shortest push between two poses on a face)."""
+    kin = pl.faces[p.face]
+    end = p.end
+    lengths, pieces = kin.lengths(np.asarray(p.start), end)
+    own = push_length(p)
+    for w in np.argsort(lengths):
+        if not math.isfinite(lengths[w]) or lengths[w] >= own - 1e-6:
+            return None
+        a = kin.action(p.start, int(w), pieces[w])
+        e = a.end - end
+        if math.hypot(e[0], e[1]) > 1e-6 or abs(_wrap(float(e[2]))) > 1e-6:
+            continue
+        if pl.check_push(a, ws) is not None:
+            return a
+    return None
 
 
-def _wall_filter(pl: PushPlanner, pr: dict[str, Any], s: NDArray[np.float64],
-                 g: NDArray[np.float64], ws: Workspace, keep: int) -> dict[str, Any]:
-    """Drop the two-push candidates whose pushes leave the room (swept boxes of the distinct
-    pushes computed together, per face) and keep the cheapest ``keep``; the survivors carry
-    their pushes' boxes."""
-    D, P1, P2 = pr["poses"], pr["P1"], pr["P2"]
-    idx = pr["index"]
-    n, f, w1, gf, w2 = idx.T
-    box1 = np.empty((len(n), 4))
-    box2 = np.empty((len(n), 4))
-    for fi, face in enumerate(FACE_LIST):
-        kin = pl.faces[face]
-        verts = push_vertices(kin, pl._robot_local, pl._box_local)
-        for box, ff, w, frm, P in ((box1, f, w1, None, P1), (box2, gf, w2, D, P2)):
-            sel = np.flatnonzero(ff == fi)
-            if sel.size == 0:
-                continue
-            code = n[sel] * 6 + w[sel]
-            uniq, inv = np.unique(code, return_inverse=True)
-            un, uw = uniq // 6, uniq % 6
-            start = np.broadcast_to(s, (len(un), 3)) if frm is None else frm[un]
-            b = swept_bbox(kin.robot_poses(start), uw, P[un, fi, uw], kin.radius, verts)
-            box[sel] = b[inv]
-    if ws.bounds is not None:
-        x0, y0, x1, y1 = ws.bounds
-        c = ws.clearance - 1e-9
-
-        def fits(b: NDArray[np.float64]) -> NDArray[np.bool_]:
-            return ((b[:, 0] >= x0 + c) & (b[:, 1] >= y0 + c) & (b[:, 2] <= x1 - c)
-                    & (b[:, 3] <= y1 - c))
-
-        ok = np.flatnonzero(fits(box1) & fits(box2))[:keep]
-    else:
-        ok = np.arange(min(keep, len(n)))
-    return {**pr, "cost": pr["cost"][ok], "index": idx[ok], "box1": box1[ok],
-            "box2": box2[ok]}
-
-
-def _pair_legs(pr: dict[str, Any], i: int, s: NDArray[np.float64],
-               g: NDArray[np.float64]) -> list[tuple[Any, ...]]:
-    n, f, w1, gf, w2 = (int(v) for v in pr["index"][i])
-    D, P1, P2 = pr["poses"], pr["P1"], pr["P2"]
-    key = ("p", n)
-    return [(FACE_LIST[f], ("s",), s, w1, P1[n, f, w1], key, D[n], pr["box1"][i]),
-            (FACE_LIST[gf], key, D[n], w2, P2[n, gf, w2], ("g",), g, pr["box2"][i])]
-
-
-# ---------------------------------------------------------------------- refinement
-def _word_of(pl: PushPlanner, p: PushAction) -> int:
-    from pushmpc.planning.planner import push_length
-
-    L, _ = pl.faces[p.face].lengths(np.asarray(p.start), p.end)
-    return int(np.argmin(np.abs(L - push_length(p))))
-
-
-def refine_plan(pl: PushPlanner, plan: TaskPlan, s: NDArray[np.float64],
-                g: NDArray[np.float64], ws: Workspace, robot_pose: ArrayLike | None,
-                current_face: str | None, rounds: int = 6) -> TaskPlan:
-    """Move the intermediate poses of ``plan`` (same faces, Dubins words and ways around) by a
-    local pattern search on the nominal time; keep the result only if it verifies and is
-    faster (else try half the move)."""
-    pushes = list(plan.pushes)
-    faces = [p.face for p in pushes]
-    words = [_word_of(pl, p) for p in pushes]
-    dirs = [0 if r is None else r.direction for r in plan.repositionings]
-    poses = [np.asarray(p.start, dtype=float) for p in pushes] + [g]
-    st = pl.settings
-
-    def local_cost(i: int, cand: NDArray[np.float64]) -> NDArray[np.float64]:
-        a = pl.faces[faces[i - 1]].lengths(poses[i - 1][None], cand)[0][:, words[i - 1]]
-        b = pl.faces[faces[i]].lengths(cand, poses[i + 1][None])[0][:, words[i]]
-        ok = pl.box_clear(cand, ws) & pl.robot_clear(cand, faces[i - 1], ws) & \
-            pl.robot_clear(cand, faces[i], ws)
-        c = pl.push_time(np.where(a > 1e-9, a, np.inf)) + \
-            pl.push_time(np.where(b > 1e-9, b, np.inf))
-        return np.where(ok, c, np.inf)
-
-    grid = np.array(list(itertools.product((-1.0, -0.5, 0.0, 0.5, 1.0), repeat=3)))
-    original = [p.copy() for p in poses]
-    for i in range(1, len(pushes)):
-        step = np.array([0.5 * st.spacing, 0.5 * st.spacing, math.pi / st.headings])
-        best = float(local_cost(i, poses[i][None])[0])
-        for _ in range(rounds):
-            cand = poses[i][None] + grid * step
-            c = local_cost(i, cand)
-            j = int(np.argmin(c))
-            if c[j] < best - 1e-6:
-                best, poses[i] = float(c[j]), cand[j].copy()
-            else:
-                step = 0.5 * step
-    for frac in (1.0, 0.5):
-        inter = [original[i] + frac * _pose_diff(poses[i], original[i])
-                 for i in range(len(poses))]
-        seq = []
-        for i in range(len(pushes)):
-            L, P = pl.faces[faces[i]].lengths(inter[i], inter[i + 1])
-            a = _action(pl, faces[i], inter[i], words[i], P[words[i]], inter[i + 1]) \
-                if np.isfinite(L[words[i]]) else None
-            if a is None:
-                break
-            seq.append(a)
-        else:
-            out = pl.verify_sequence(seq, ws, robot_pose, current_face, "auto", s, dirs)
-            if not isinstance(out, str) and out.duration < plan.duration - 1e-6:
-                out.stats.update(plan.stats)
-                out.stats["refined"] = frac
-                return out
-    return plan
-
-
-def _pose_diff(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    d = a - b
-    d[2] = _wrap(float(d[2]))
-    return d
-
-
-_ = WORDS  # re-exported names used by the roadmap module
+def best_first(pl: PushProblem, s: NDArray[np.float64], g: NDArray[np.float64],
+               ws: Workspace, robot_pose: ArrayLike | None, current_face: str | None,
+               deadline: float) -> SearchOutcome:
+    """Search from object pose ``s`` to ``g`` (module docstring) until ``deadline`` (a
+    :func:`time.perf_counter` value); the robot at ``current_face`` or free at ``robot_pose``,
+    or placed at any face (both None)."""
+    if current_face is not None and current_face not in FACES:
+        raise PlanningError(f"current_face: {current_face!r} is not a face")
+    return _Search(pl, s, g, ws, robot_pose, current_face, deadline).run()

@@ -369,7 +369,7 @@ class ManipulationTask:
         if planned is not None and planned.direction and not shortest:
             dirs.append(planned.direction)
         dirs += [d for d in (1, -1) if d not in dirs]
-        ws = self.planner._relaxed(np.asarray(meas.object_pose, float), meas.robot_pose, None)
+        ws = self.planner.relaxed(np.asarray(meas.object_pose, float), meas.robot_pose, None)
         rp = None
         for room in (ws, replace(ws, clearance=0.5 * ws.clearance)):
             for d in dirs:
@@ -451,7 +451,7 @@ class ManipulationTask:
             except PlanningError as exc:
                 self._log(meas.t, "replan_failed", f"template: {exc}")
         nominal = float(self.planner.push_time(push_length(planned)))
-        ws = self.planner._relaxed(obj, meas.robot_pose, face)
+        ws = self.planner.relaxed(obj, meas.robot_pose, face)
         got = self.planner.retarget(obj, face, target,
                                     max_time=st.replan_slack * nominal + 5.0, ws=ws)
         if got is not None:
