@@ -24,9 +24,12 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from pushmpc.planning.errors import PlanningError, _wrap
+from pushmpc.planning.repositioning import RepositionSettings
 from pushmpc.planning.workspace import Workspace
+from pushmpc.reference import SpeedProfile
 
-__all__ = ["TURN_BINS", "GridHeuristic", "RoomChecker", "lattice_dirs"]
+__all__ = ["TURN_BINS", "GridHeuristic", "RoomChecker", "approach_times", "lattice_dirs",
+           "leg_time", "rect_points"]
 
 TURN_BINS = 180
 """Bins of a full turn in the turn-in-place checks (2° each)."""
@@ -68,6 +71,21 @@ def _bbox(g: Any) -> BBox:
 def _overlaps(bb: BBox, boxes: list[BBox]) -> bool:
     return any(bb[0] <= q[2] and q[0] <= bb[2] and bb[1] <= q[3] and q[1] <= bb[3]
                for q in boxes)
+
+
+def leg_time(length: float, speed: float, ramp: float) -> float:
+    """Duration [s] of a leg of ``length`` (m or rad) at cruise ``speed`` (SpeedProfile)."""
+    return max(length / speed, ramp) + ramp if length > 0.0 else 0.0
+
+
+def approach_times(s: float, st: RepositionSettings) -> tuple[float, float]:
+    """Times [s] from the start of an approach from standoff ``s`` [m] to the nominal contact:
+    (the last grid sample before it, the first at or after it: plan_repositioning's rule)."""
+    prof = SpeedProfile(s + st.overshoot, st.approach_speed, st.approach_ramp_time)
+    ts = np.linspace(0.0, prof.duration, 2001)
+    sv, _, _ = prof.evaluate(ts)
+    i = int(np.argmax(sv >= s))
+    return float(ts[max(i - 1, 0)]), float(ts[i])
 
 
 class RoomChecker:
@@ -170,8 +188,9 @@ class RoomChecker:
         b0 = math.floor(a0 + 1e-7)
         b1 = max(math.ceil(a1 - 1e-7), b0 + 1)
         idx = np.arange(b0, b1) % TURN_BINS
-        if st[idx].min() < 0:  # evaluate the position's bins all at once
-            self._eval(st, np.flatnonzero(st < 0), x, y, anchor)
+        todo = idx[st[idx] < 0]
+        if todo.size:
+            self._eval(st, todo, x, y, anchor)
         return bool(np.all(st[idx] == 1))
 
     def _eval(self, st: NDArray[np.int8], todo: NDArray[np.int64], x: float, y: float,

@@ -1,11 +1,9 @@
 """Repositioning as a path planning problem for the robot's footprint (:func:`plan_robot_path`).
 
-Between two pushes the robot leaves the face it pushed (``back``: reverse straight away from the
-package), drives to a pose behind the next face (``around``: turns in place and straight lines,
-forward or in reverse) and approaches that face straight and slowly until the contact
-(``approach``), like :func:`~pushmpc.planning.repositioning.plan_repositioning`, but the
-``around`` part is planned among the room's walls, its obstacles and the package instead of
-following one fixed circle.
+Between two pushes the robot reverses away from the face it pushed (``back``), drives to a pose
+behind the next face (``around``: turns in place and straight lines, forward or reverse, planned
+among the walls, the obstacles and the package) and approaches that face slowly (``approach``),
+as :func:`~pushmpc.planning.repositioning.plan_repositioning` does with its fixed circle.
 
 The search
 ----------
@@ -27,16 +25,9 @@ pre-approach pose (``standoffs`` behind the face-centred contact, heading of the
 as Hybrid A*'s analytic expansion. The search stops when no queued state's key beats the best
 connection found, after ``max_expansions`` expansions or past the ``deadline``.
 
-Collision checks
-----------------
-The footprint is the robot's rectangle (:func:`~pushmpc.planning.footprint.robot_footprint`).
-A straight move at constant heading sweeps exactly the rectangle spanned by its two end
-footprints; a turn in place is covered, piece by piece (at most :data:`_TURN_PIECE` rad each),
-by the convex hull of the footprint's corners at the piece's ends and middle and of the
-intersections of the corners' arc tangents (a superset of the swept region). These polygons are
-tested with vectorised ``shapely.intersects`` against the obstacles buffered by the room's
-clearance (and, for the ``around`` legs, the package buffered by ``package_clearance``), buffers
-drawn outside the true offset curves; the walls are tested on the polygons' vertices.
+Collision checks (exact on the robot's rectangle, conservative on turns in place) are
+:class:`~pushmpc.planning.robot_lattice.RoomChecker`'s; the heuristic takes the larger of the
+straight-line distance and :class:`~pushmpc.planning.robot_lattice.GridHeuristic`'s.
 
 After the search the moves are merged into legs and shortcut (straight lines between the
 path's waypoints, fewest legs first), and the final reference is verified independently as
@@ -63,7 +54,14 @@ from pushmpc.planning.errors import PlanningError, _unit, _wrap
 from pushmpc.planning.footprint import robot_footprint
 from pushmpc.planning.pushes import face_geometry
 from pushmpc.planning.repositioning import Repositioning, RepositionSettings
-from pushmpc.planning.robot_lattice import GridHeuristic, RoomChecker, lattice_dirs, rect_points
+from pushmpc.planning.robot_lattice import (
+    GridHeuristic,
+    RoomChecker,
+    approach_times,
+    lattice_dirs,
+    leg_time,
+    rect_points,
+)
 from pushmpc.planning.robot_reference import RobotLeg, RobotPathReference, RobotSegment
 from pushmpc.planning.sweeps import rect_corners, robot_reference_footprints
 from pushmpc.planning.workspace import Workspace
@@ -71,10 +69,8 @@ from pushmpc.reference import SpeedProfile
 
 __all__ = ["RobotPathSettings", "plan_robot_path", "robot_path_lower_bound"]
 
-_EPS_ANGLE = 1e-12
-"""Turns smaller than this [rad] are left out."""
-_SHORTCUT_CHECKS = 600
-"""Most line/turn checks spent shortcutting one path."""
+_EPS_ANGLE = 1e-12  # turns smaller than this [rad] are left out
+_SHORTCUT_CHECKS = 600  # most line/turn checks spent shortcutting one path
 
 # kinds of the last move of a search state (a new kind starts a new leg)
 _NONE, _BACK, _FWD, _REV, _LEFT, _RIGHT = range(6)
@@ -100,9 +96,9 @@ class RobotPathSettings:
     standoffs: tuple[float, ...] = (0.10, 0.20, 0.35, 0.55)
     """Gaps between the bumper and the next face at the start of the approach [m]
     (> ``package_clearance``)."""
-    weight: float = 1.5
+    weight: float = 3.0
     """Weight of the heuristic in the A* key ``g + weight · h`` (≥ 1; the path found costs at
-    most about ``weight`` times the lattice optimum)."""
+    most about ``weight`` times the lattice optimum; larger: fewer expansions)."""
 
     def __post_init__(self) -> None:
         if not self.resolution > 0.0:
@@ -130,21 +126,6 @@ class _Line:
     a: int
     b: int
     reverse: bool
-
-
-def _leg_time(length: float, speed: float, ramp: float) -> float:
-    """Duration [s] of a leg of ``length`` (m or rad) at cruise ``speed`` (SpeedProfile)."""
-    return max(length / speed, ramp) + ramp if length > 0.0 else 0.0
-
-
-def _approach_times(s: float, st: RepositionSettings) -> tuple[float, float]:
-    """Times [s] from the start of an approach from standoff ``s`` [m] to the nominal contact:
-    (the last grid sample before it, the first at or after it: plan_repositioning's rule)."""
-    prof = SpeedProfile(s + st.overshoot, st.approach_speed, st.approach_ramp_time)
-    ts = np.linspace(0.0, prof.duration, 2001)
-    sv, _, _ = prof.evaluate(ts)
-    i = int(np.argmax(sv >= s))
-    return float(ts[max(i - 1, 0)]), float(ts[i])
 
 
 class _Planner:
@@ -180,7 +161,7 @@ class _Planner:
             P = self.contact - s * self.u
             rect = self.room.line_rect(P[0], P[1], self.phi, s + st.overshoot, False)
             if self.room.rects_free([rect], transfer=False)[0]:
-                self.goals.append((s, P, _approach_times(s, st)[1]))
+                self.goals.append((s, P, approach_times(s, st)[1]))
         self._goal_xy = [(float(P[0]), float(P[1]), ta) for _, P, ta in self.goals]
 
     # ------------------------------------------------------------------ geometry
@@ -193,12 +174,12 @@ class _Planner:
 
     def turn_time(self, a: float) -> float:
         """Duration of a turn-in-place leg by ``a`` [rad] (0 when negligible)."""
-        return _leg_time(abs(a), self.st.turn_rate, self.st.ramp_time) \
+        return leg_time(abs(a), self.st.turn_rate, self.st.ramp_time) \
             if abs(a) > _EPS_ANGLE else 0.0
 
     def line_time(self, length: float, reverse: bool) -> float:
         """Duration of a straight leg of ``length`` [m]."""
-        return _leg_time(length, self.v_rev if reverse else self.st.speed, self.st.ramp_time)
+        return leg_time(length, self.v_rev if reverse else self.st.speed, self.st.ramp_time)
 
     def line_free(self, p: NDArray[np.float64], q: NDArray[np.float64], reverse: bool) -> bool:
         """True when the straight from p to q (driven forward or in reverse) is clear."""
@@ -547,22 +528,17 @@ def plan_robot_path(robot_pose: ArrayLike, object_pose: ArrayLike, size: tuple[f
 
     Parameters
     ----------
-    robot_pose : array_like, shape (3,)
-        The robot's axle pose (x [m], y [m], θ [rad]); touching the package or free.
-    object_pose : array_like, shape (3,)
-        The package's pose (x [m], y [m], θ [rad]).
+    robot_pose, object_pose : array_like, shape (3,)
+        The robot's axle pose (touching the package or free) and the package's pose
+        (x [m], y [m], θ [rad]).
     size : tuple of float
         The box ``(length, width)`` in its own frame [m].
     next_face : str
         Face of the next push (``rear``, ``right``, ``front``, ``left``).
-    robot : RobotParams
-        The robot (its footprint and bumper offset).
-    workspace : Workspace or None
-        The room (None: no walls, no obstacles).
-    settings : RepositionSettings, optional
-        Speeds, turn rate, ramps, approach and overshoot of the legs.
-    path : RobotPathSettings, optional
-        The search.
+    robot, workspace : RobotParams, Workspace or None
+        The robot (footprint, bumper offset) and the room (None: no walls, no obstacles).
+    settings, path : RepositionSettings, RobotPathSettings, optional
+        The legs' speeds, turn rate, ramps, approach and overshoot; the search.
     t0 : float
         Start time of the reference [s].
     deadline : float, optional
@@ -602,25 +578,8 @@ def robot_path_lower_bound(robot_pose: ArrayLike, object_pose: ArrayLike,
     distance to it / ``speed`` + one ramp, plus, when its heading differs from the push's, the
     heading change / ``turn_rate`` + one ramp.
 
-    Parameters
-    ----------
-    robot_pose, object_pose : array_like, shape (3,)
-        Axle pose of the robot and pose of the package (x [m], y [m], θ [rad]).
-    size : tuple of float
-        The box ``(length, width)`` [m].
-    next_face : str
-        Face of the next push.
-    robot : RobotParams
-        The robot.
-    settings : RepositionSettings, optional
-        Speeds and ramps of the legs.
-    path : RobotPathSettings, optional
-        The search's settings (its smallest standoff).
-
-    Returns
-    -------
-    float
-        The bound [s].
+    Parameters are those of :func:`plan_robot_path` (``path``: only its smallest standoff and
+    ``reverse_factor ≥ 1`` matter). Returns the bound [s].
     """
     st = settings or RepositionSettings()
     ps = path or RobotPathSettings()
@@ -633,7 +592,7 @@ def robot_path_lower_bound(robot_pose: ArrayLike, object_pose: ArrayLike,
     s0 = min(ps.standoffs)
     behind = max(float((contact - r[:2]) @ u), s0)
     dist = float(np.hypot(*(r[:2] - (contact - behind * u))))
-    lb = _approach_times(s0, st)[0]
+    lb = approach_times(s0, st)[0]
     if dist > 1e-9:
         lb += dist / st.speed + st.ramp_time
     dth = abs(_wrap(phi - float(r[2])))
