@@ -71,7 +71,6 @@ __all__ = ["RobotPathSettings", "plan_robot_path", "robot_path_lower_bound"]
 
 _EPS_ANGLE = 1e-12  # turns smaller than this [rad] are left out
 _SHORTCUT_CHECKS = 600  # most line/turn checks spent shortcutting one path
-
 # kinds of the last move of a search state (a new kind starts a new leg)
 _NONE, _BACK, _FWD, _REV, _LEFT, _RIGHT = range(6)
 
