@@ -469,7 +469,8 @@ def test_for_object_passes_every_distribution_field() -> None:
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"com_offset": (0.03, 0.03)}, r"object\.com_offset: .*negative.*1\.200"),
     ({"com_offset": (-0.051, 0.0)}, r"object\.com_offset"),
-    ({"com_offset": (0.2, 0.0), "pressure": "corners"}, r"object\.com_offset: .*outside"),
+    ({"com_offset": (0.2, 0.0), "pressure": "corners"}, r"object\.com_offset: .*not strictly "
+     r"inside"),
     ({"pressure_grid": ((1.0,),), "pressure": "corners"}, r"object\.pressure_grid: .*corners"),
     ({"pressure_grid": ((1.0,),), "com_offset": (0.01, 0.0)}, r"object\.pressure_grid: .*offset"),
     ({"pressure_grid": ((1.0, 2.0), (1.0,))}, r"object\.pressure_grid\[1\]: .*rectangular"),

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from pushmpc.model.params import ObjectParams, check_pressure
+from pushmpc.model.params import COM_MARGIN, ObjectParams, check_pressure
 
 L, W = 0.4, 0.3  # an oblong box: a check that swaps length and width fails
 
@@ -31,17 +31,22 @@ def test_a_linear_pressure_is_accepted_on_the_kern_boundary_and_refused_past_it(
         check_pressure((W, L), "uniform", (dx * W / L * 1.2, dy * L / W))
 
 
-@pytest.mark.parametrize(("dx", "dy"), [(0.2, 0.15), (-0.2, -0.15), (0.2, -0.15), (0.0, 0.15)])
-def test_corner_loads_accept_a_centre_of_pressure_anywhere_on_the_footprint(dx, dy) -> None:
-    """Bilinear corner loads ¼(1 ± 2dx/L)(1 ± 2dy/W) are ≥ 0 up to the footprint's edge (here
-    the corners and an edge midpoint) and refused just outside it, on either axis and side."""
+@pytest.mark.parametrize(("dx", "dy"), [(0.196, 0.147), (-0.196, -0.147), (0.196, -0.147),
+                                      (0.0, 0.147)])
+def test_corner_loads_accept_a_centre_of_pressure_strictly_inside_the_footprint(dx, dy) -> None:
+    """Bilinear corner loads ¼(1 ± 2dx/L)(1 ± 2dy/W) need the centre of pressure strictly
+    inside the footprint, ``COM_MARGIN`` (1 %) of each side from its edge (issue 20: on a
+    corner the box rests on one point and has no breakaway torque): accepted on that margin
+    (here by a corner and an edge midpoint), refused just past it, on either axis and side."""
+    assert COM_MARGIN == 0.01
     assert check_pressure((L, W), "corners", (dx, dy)) is None
     outside = [(dx, dy + math.copysign(1e-9, dy))]
     if dx:
         outside.append((dx + math.copysign(1e-9, dx), dy))
     for bad in outside:
-        with pytest.raises(ValueError, match=r"^object\.com_offset: .* outside the footprint; "
-                                             r"the corner loads need \|dx\| <= length/2"):
+        with pytest.raises(ValueError, match=r"^object\.com_offset: .* not strictly inside the "
+                                             r"footprint; object\.pressure = 'corners' needs "
+                                             r"\|dx\| <= 0\.49 length"):
             check_pressure((L, W), "corners", bad)
     # the linear model's kern is much smaller: the same offset is refused for "uniform"
     with pytest.raises(ValueError, match="negative at a corner"):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import reprlib
 import stat
 import sys
@@ -219,7 +220,16 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             kwargs[name] = _build(_SECTIONS[name], value, full)
             continue
         if name == "true_object" and cls is Scenario:
-            given = _build(ObjectParams, value, full)  # validated like [object]
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{full}: expected a table, got {_short(value)}")
+            # validated like [object], merged into it: the cross-field checks (com_offset
+            # against size, pressure_grid against com_offset) see the plant's whole package;
+            # [object] is valid by now, so whatever fails is named true_object.<field>
+            base = data.get("object", {}) if isinstance(data.get("object"), dict) else {}
+            try:
+                given = _build(ObjectParams, {**base, **value}, full)
+            except ScenarioError as exc:
+                raise ScenarioError(_as_true_object(str(exc))) from None
             kwargs[name] = tuple((f.name, getattr(given, f.name)) for f in fields(ObjectParams)
                                  if f.name in value)
             continue
@@ -275,15 +285,32 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         raise ScenarioError(str(exc)) from None
 
 
+def _as_true_object(message: str) -> str:
+    """A message of :class:`ObjectParams`' own checks (which name ``object.<field>``) about the
+    ``[true_object]`` package: every ``object.`` becomes ``true_object.``."""
+    return re.sub(r"(?<![\w.])object\.", "true_object.", message)
+
+
 def _grid(name: str, value: Any) -> tuple[tuple[float, ...], ...]:
-    """A list of lists of numbers (its shape and values are checked by the dataclass)."""
+    """A list of lists of numbers (its shape and the signs are checked by the dataclass); like
+    every number of a scenario, a value must be finite and not subnormal."""
     if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
         raise ScenarioError(f"{name}: expected a list of rows of numbers ([[1.0, 0.5], ...]), "
-                            f"got {value!r}")
+                            f"got {_short(value)}")
     for i, row in enumerate(value):
         for j, v in enumerate(row):
+            where = f"{name}[{i}][{j}]"
             if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ScenarioError(f"{name}[{i}][{j}]: expected a number, got {v!r}")
+                raise ScenarioError(f"{where}: expected a number, got {_short(v)}")
+            try:
+                x = float(v)
+            except OverflowError:  # an integer too large for a float
+                raise ScenarioError(f"{where}: {_short(v)} is too large") from None
+            if not math.isfinite(x):
+                raise ScenarioError(f"{where}: must be finite, got {v!r}")
+            if 0.0 < abs(x) < sys.float_info.min:
+                raise ScenarioError(f"{where}: {v!r} is subnormal (denormal); use 0 or a value "
+                                    f"of magnitude >= {sys.float_info.min:.3g}")
     return tuple(tuple(float(v) for v in row) for row in value)
 
 

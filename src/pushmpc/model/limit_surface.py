@@ -118,6 +118,7 @@ def pressure_samples(length: float, width: float, pressure: str = "uniform",
         nx = ny = int(n)
     else:
         g = np.asarray(grid, dtype=float)
+        g = g / g.max()  # scale free: a grid of 1e308s must not overflow its sum
         m = math.ceil(n / max(g.shape))
         nx, ny = g.shape[0] * m, g.shape[1] * m
     x = ((np.arange(nx) + 0.5) / nx - 0.5) * length

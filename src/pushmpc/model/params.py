@@ -17,9 +17,14 @@ from dataclasses import MISSING, dataclass
 
 from pushmpc._schema import param
 
-__all__ = ["ObjectParams", "RobotParams", "Segment", "check_pressure"]
+__all__ = ["COM_MARGIN", "ObjectParams", "RobotParams", "Segment", "check_pressure"]
 
 _GRID_MAX = 100  # cells per side of a pressure grid
+#: ``pressure = "corners"``: the centre of pressure stays this fraction of each side inside the
+#: footprint (:func:`check_pressure`): the lightest corner carries at least ``COM_MARGIN²``
+#: of the weight, and the breakaway torque above ≈ 3 % of its centred value (a square, at the
+#: worst corner).
+COM_MARGIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -72,7 +77,9 @@ class ObjectParams:
     com_offset: tuple[float, float] = param(
         (0.0, 0.0), "centre of pressure (the contents' centre of mass) in the box frame "
         "[x along the length, y along the width] [m]: 'uniform' becomes linear pressure, "
-        "'corners' bilinear corner loads", lo=-2.5, hi=2.5, n=2)
+        "'corners' bilinear corner loads (strictly inside the footprint: |dx| <= 0.49 length, "
+        "|dy| <= 0.49 width; a box resting on one corner turns without resistance)",
+        lo=-2.5, hi=2.5, n=2)
     pressure_grid: tuple[tuple[float, ...], ...] | None = param(
         None, "support pressure over the footprint instead of a uniform one: rows along the "
         "length (x, from −length/2), columns along the width (y, from −width/2), each cell "
@@ -98,7 +105,14 @@ def check_pressure(size: tuple[float, float], pressure: str,
     ``com_offset`` keeps the pressure non-negative: linear pressure over a ``L × W`` footprint
     with its centroid at ``(dx, dy)`` is ``∝ 1 + 12 dx x / L² + 12 dy y / W²``, ≥ 0 at every
     corner iff ``6|dx|/L + 6|dy|/W ≤ 1`` (the footprint's kern); the bilinear corner loads
-    ``¼(1 ± 2dx/L)(1 ± 2dy/W)`` need ``|dx| ≤ L/2``, ``|dy| ≤ W/2``.
+    ``¼(1 ± 2dx/L)(1 ± 2dy/W)`` are ≥ 0 for ``|dx| ≤ L/2``, ``|dy| ≤ W/2``, but the centre
+    of pressure must lie strictly inside the support, by :data:`COM_MARGIN` of each side:
+    ``|dx| ≤ (½ − COM_MARGIN) L``, ``|dy| ≤ (½ − COM_MARGIN) W``. On the footprint's edge the
+    weight rests on one edge of the box, a rigid box's tipping limit; on a corner it rests on
+    one point, about which a pure couple turns the box without resistance: the breakaway
+    torque is zero and the ellipsoidal limit surface (``H = diag(1/f², 1/f², 1/m²)``) does not
+    exist, so neither the quasi-static model nor the controller can describe it. A linear
+    pressure's kern and a grid (every loaded cell has an area) keep it inside by construction.
     """
     length, width = float(size[0]), float(size[1])
     if not (length > 0 and width > 0):
@@ -123,9 +137,12 @@ def check_pressure(size: tuple[float, float], pressure: str,
         raise ValueError(
             f"object.com_offset: {com_offset!r} makes the linear pressure negative at a corner; "
             f"need 6|dx|/length + 6|dy|/width <= 1 (got {kern:.3f})")
-    if pressure == "corners" and (abs(dx) > 0.5 * length or abs(dy) > 0.5 * width):
-        raise ValueError(f"object.com_offset: {com_offset!r} lies outside the footprint; the "
-                         "corner loads need |dx| <= length/2 and |dy| <= width/2")
+    lim = 0.5 - COM_MARGIN
+    if pressure == "corners" and (abs(dx) > lim * length or abs(dy) > lim * width):
+        raise ValueError(f"object.com_offset: {com_offset!r} is not strictly inside the "
+                         f"footprint; object.pressure = 'corners' needs |dx| <= {lim:g} "
+                         f"length and |dy| <= {lim:g} width (the weight on one corner or edge "
+                         "tips the box, and on a corner it turns without resistance)")
     return None
 
 
