@@ -192,9 +192,14 @@ class LTVMPC:
     @classmethod
     def for_object(cls, settings: MPCSettings, robot: RobotParams, obj: ObjectParams,
                    reference: RobotReference, v_nom: float) -> LTVMPC:
-        """The controller for pushing ``obj`` on its rear face (size ``(length, width)``)."""
-        ls = LimitSurface.for_support(obj.size[0], obj.size[1], obj.mass, obj.mu_ground,
-                                      obj.pressure)
+        """The controller for pushing ``obj`` on its rear face (size ``(length, width)``).
+
+        Its limit surface is ``obj``'s own (:meth:`LimitSurface.for_object`): the nominal law of
+        ``obj.pressure`` unless ``obj`` sets ``com_offset`` or ``pressure_grid``, whose breakaway
+        torque it then takes. ``obj`` is the package the controller assumes (a scenario's
+        ``[object]``), not the plant's (``[true_object]``).
+        """
+        ls = LimitSurface.for_object(obj)
         return cls(settings, robot, reference, ls, obj.size, obj.mu_pusher, v_nom)
 
     # ------------------------------------------------------------------ layout

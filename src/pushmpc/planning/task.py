@@ -163,8 +163,7 @@ class ManipulationTask:
         self._push_settings = replace(controller, pushing_constraint=True)
         self._free_settings = replace(controller, pushing_constraint=False,
                                       object_feedback=False)
-        self._ls = LimitSurface.for_support(obj.size[0], obj.size[1], obj.mass, obj.mu_ground,
-                                            obj.pressure)
+        self._ls = LimitSurface.for_object(obj)  # the assumed package's own support law
         st = self.settings
         self.planner = PushPlanner(robot, self.size, obj.mu_pusher, workspace=self.workspace,
                                    speed=self.speed, ramp_time=self.ramp_time,
