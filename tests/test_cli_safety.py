@@ -220,11 +220,44 @@ def test_reproduce_refuses_protected_out(sandbox: Path, capsys) -> None:
 
 
 # ----------------------------------------------------------------------------- interruptions
-def _wait_for_tmp(parent: Path, proc: subprocess.Popen, timeout: float = 60.0) -> None:
+#: ``pushmpc run`` with the quasi-static plant replaced by one that, at its first step (inside
+#: the closed loop: the signal handlers and the temporary output folder are in place), creates
+#: the file ``argv[1]`` and then never returns: the run cannot finish before the signal, and
+#: the signal lands in Python code (``time.sleep``) whatever the machine's load.
+_BLOCKING_RUN = """
+import sys, time
+from pathlib import Path
+from pushmpc.cli import main
+from pushmpc.plants import register_plant
+from pushmpc.plants.quasistatic import QuasiStaticPlant
+
+ready = Path(sys.argv[1])
+
+def factory(*args, **kwargs):
+    plant = QuasiStaticPlant(*args, **kwargs)
+
+    def step(cmd):
+        part = ready.with_name(ready.name + ".part")
+        part.write_text("in the closed loop")
+        part.replace(ready)  # atomic: the test sees the marker whole or not at all
+        while True:
+            time.sleep(0.05)
+
+    plant.step = step
+    return plant
+
+register_plant("quasistatic", factory)
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _wait_for(marker: Path, proc: subprocess.Popen, timeout: float = 600.0) -> None:
+    """Until ``marker`` exists (no fixed sleep: the child says when it is ready); ``timeout``
+    only bounds a hung child."""
     t0 = time.monotonic()
-    while not list(parent.glob(".out.pushmpc-tmp.*")):
+    while not marker.exists():
         assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - t0 < timeout
+        assert time.monotonic() - t0 < timeout, "the run never reached its closed loop"
         time.sleep(0.01)
 
 
@@ -232,20 +265,31 @@ def _wait_for_tmp(parent: Path, proc: subprocess.Popen, timeout: float = 60.0) -
                                                    (signal.SIGINT, 130, "interrupted")])
 def test_signal_mid_run_removes_the_temporary_folder(tmp_path: Path, sig: int, code: int,
                                                      says: str) -> None:
-    """SIGTERM left a hidden .<out>.XXXX folder behind (issue 9); SIGINT and SIGTERM alike."""
-    (tmp_path / "long.toml").write_text(LINE.format(name="long", duration=3000.0).replace(
+    """SIGTERM left a hidden .<out>.XXXX folder behind (issue 9); SIGINT and SIGTERM alike.
+
+    Deterministic (issue 20): the signal is sent once the run says it is inside its closed
+    loop (a marker file its plant writes at the first step, outside the run's folder), and that
+    plant blocks, so the run can neither be too early for its handlers nor finish first."""
+    work, marker = tmp_path / "work", tmp_path / "ready"
+    work.mkdir()
+    (work / "long.toml").write_text(LINE.format(name="long", duration=3000.0).replace(
         "length = 0.5", "length = 400.0"))
-    (tmp_path / "keep.txt").write_text("keep\n")
-    proc = subprocess.Popen([sys.executable, "-m", "pushmpc.cli", "run", "long.toml", "--out",
-                             "out"], cwd=tmp_path, stdout=subprocess.PIPE,
+    (work / "keep.txt").write_text("keep\n")
+    proc = subprocess.Popen([sys.executable, "-c", _BLOCKING_RUN, str(marker), "run",
+                             "long.toml", "--out", "out"], cwd=work, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    _wait_for_tmp(tmp_path, proc)
-    time.sleep(0.3)  # well inside the closed loop
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _wait_for(marker, proc)
+        assert len(list(work.glob(".out.pushmpc-tmp.*"))) == 1  # the run's temporary folder
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:  # a failed assertion above: do not leave the child running
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == code, err
     assert says in one_line(err)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt", "long.toml"]
+    assert sorted(p.name for p in work.iterdir()) == ["keep.txt", "long.toml"]
 
 
 class _Boom(RuntimeError):
