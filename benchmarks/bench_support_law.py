@@ -11,8 +11,8 @@ with two controllers:
 
 Prints a Markdown table: the object's cross-track (lateral) error against its reference, mean
 and max of its absolute value, and the final position and orientation errors.
-Run: ``python benchmarks/bench_support_law.py [--plant mujoco] [--duration 14]
-[--offsets 0.0,0.045 ...]``: a 1.5 m line pushed 4 cm off-centre; each run simulates ``--duration`` seconds.
+Run: ``python benchmarks/bench_support_law.py [--plant mujoco] [--duration 10]
+[--offsets 0.0,0.045 ...]``: a 1.5 m line pushed 4 cm off-centre, ``--duration`` s a run.
 """
 
 from __future__ import annotations
