@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from typing import Any
@@ -41,6 +42,7 @@ from pushmpc.planning.repositioning import (
     RepositionSettings,
     plan_repositioning,
 )
+from pushmpc.planning.robot_paths import plan_robot_path
 from pushmpc.planning.room import RoomChecker, room_checker
 from pushmpc.planning.sweeps import (
     box_local,
@@ -79,6 +81,9 @@ class SearchSettings:
                           "its pushes, larger: faster first plans)", lo=1.0, hi=10.0)
     max_expansions: int = param(20000, "most search states expanded per planning call",
                                 lo=1, hi=10_000_000)
+    repositioning_time_s: float = param(0.3, "wall-clock limit of one repositioning path "
+                                        "search inside the planner's search [s]", lo=0.01,
+                                        hi=60.0)
     region_margin: float = param(2.0, "without walls: the search region is the start's and "
                                  "goal's bounding box grown by this [m]", lo=0.0, hi=100.0)
     refine: bool = param(True, "shorten each planned push to the shortest collision-free push "
@@ -175,6 +180,7 @@ class PushProblem:
         """The robot's body-and-bumper rectangle (4, 2) in its own frame."""
         self.box_local = box_local(self.size)
         """The package's rectangle (4, 2) in its own frame."""
+        self._repo_cache: dict[Any, Repositioning | None] = {}
 
     @cached_property
     def primitives(self) -> PrimitiveSet:
@@ -293,7 +299,24 @@ class PushProblem:
             rp = self.check_repositioning(robot_pose, object_pose, face, d, ws, t0=t0)
             if rp is not None:
                 return rp
-        return None
+        w = ws or self.workspace
+        if not w.bounded and not w.obstacles:
+            return None
+        return plan_robot_path(robot_pose, object_pose, self.size, face, self.robot, w,
+                               self.reposition, t0=t0, deadline=deadline)
+
+    def search_repositioning(self, robot_pose: ArrayLike, object_pose: ArrayLike, face: str,
+                             ws: Workspace | None, deadline: float) -> Repositioning | None:
+        """:meth:`repositioning` inside the search: each path search is limited to
+        ``repositioning_time_s`` and remembered (a failure too) for the rest of the call."""
+        key = (tuple(np.round(np.asarray(robot_pose, float), 4)),
+               tuple(np.round(np.asarray(object_pose, float), 4)), face, ws)
+        if key in self._repo_cache:
+            return self._repo_cache[key]
+        limit = min(deadline, time.perf_counter() + self.settings.repositioning_time_s)
+        rp = self.repositioning(robot_pose, object_pose, face, ws, deadline=limit)
+        self._repo_cache[key] = rp
+        return rp
 
     def switch_times(self) -> dict[tuple[str, str], float]:
         """Free-space time [s] of the paper's manoeuvre from the nominal contact at face f to

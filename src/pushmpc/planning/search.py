@@ -52,6 +52,7 @@ __all__ = ["SearchOutcome", "best_first", "search_region"]
 _CELL = 0.1
 _HEADING_BINS = 32
 _BATCH = 8
+_PRE_PER_FACE = 40
 FACE_LIST = tuple(FACES)
 
 
@@ -125,6 +126,9 @@ class _Search:
         self.min_switch = min(self.switch.values())
         self.vertices = {f: push_vertices(k, pl.robot_local, pl.box_local)
                          for f, k in pl.faces.items()}
+        self.pre_poses, self.pre_cost, self.pre_face = self._pre_goal()
+        self.switch_matrix = np.array([[0.0 if f == g else self.switch[f, g] for g in FACE_LIST]
+                                       for f in FACE_LIST])
         self.nodes: list[_Node] = []
         self.heap: list[tuple[float, float, int]] = []
         self.best_g: dict[tuple[Any, ...], float] = {}
@@ -147,43 +151,100 @@ class _Search:
             lengths = np.where(inside_walls(box, self.ws), lengths, np.inf)
         return lengths, pieces
 
+    def _pre_goal(self) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                 NDArray[np.int64]]:
+        """Poses of a coarse lattice over the region (0.25 m, 16 headings) from which a
+        Dubins push on a face reaches the goal inside the walls, with that push's time and the
+        face's index: the second level of :meth:`estimate` (the cheapest 40 per face)."""
+        pl = self.pl
+        x0, y0, x1, y1 = self.region
+        h = 0.25
+        xs = np.arange(x0 + 0.5 * h, x1, h)
+        ys = np.arange(y0 + 0.5 * h, y1, h)
+        th = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+        X, Y, T = np.meshgrid(xs, ys, th, indexing="ij")
+        P = np.stack([X.ravel(), Y.ravel(), T.ravel()], axis=1)
+        P = P[pl.box_clear(P, self.ws)]
+        poses, costs, faces = [], [], []
+        for fi, f in enumerate(FACE_LIST):
+            ok = pl.robot_clear(P, f, self.ws)
+            if not ok.any():
+                continue
+            L = self.fitting_words(P[ok], f)[0].min(axis=1)
+            keep = np.flatnonzero(np.isfinite(L))
+            keep = keep[np.argsort(L[keep])[:_PRE_PER_FACE]]
+            poses.append(P[ok][keep])
+            costs.append(L[keep] / pl.speed)
+            faces.append(np.full(keep.size, fi))
+        if not poses:
+            return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
+        return np.concatenate(poses), np.concatenate(costs), np.concatenate(faces)
+
     def estimate(self, poses: NDArray[np.float64], faces: list[str | None],
                  in_push: NDArray[np.bool_]) -> tuple[NDArray[np.float64],
                                                      NDArray[np.float64],
                                                      NDArray[np.int64],
                                                      NDArray[np.float64]]:
         """The search's guide (m,) for states at ``poses`` (m, 3) on ``faces``: the time of
-        the shortest Dubins push to the goal that stays inside the walls (exact,
-        :mod:`~pushmpc.planning.extent`), on the state's face or after a switch — as Hybrid A*
-        ranks by the obstacle-free Reeds–Shepp distance — or, where there is none, the lower
-        bound :meth:`h` plus two face switches; not a lower bound in general.
+        the shortest Dubins push to the goal on the state's face that stays inside the walls
+        (exact, :mod:`~pushmpc.planning.extent`) — as Hybrid A* ranks by the obstacle-free
+        Reeds–Shepp distance — or of reaching a pose from which some face's push does
+        (:meth:`_two_level`); not a lower bound in general.
 
         Also returns, per state, the length, word and pieces of the shortest fitting push on
         its own face (``inf`` where none), for the goal shots."""
         pl = self.pl
         m = poses.shape[0]
         fidx = np.array([-1 if f is None else FACE_LIST.index(f) for f in faces])
-        best = np.array([self.h_pose(p, False) for p in poses]) + 2.0 * self.min_switch
+        best = np.array([self.h_pose(p, False) for p in poses]) + 3.0 * self.min_switch
+        if self.pre_poses.shape[0]:
+            best = np.minimum(best, self._two_level(poses, fidx, in_push))
         own_len = np.full(m, np.inf)
         own_word = np.zeros(m, dtype=np.int64)
         own_pieces = np.full((m, 3), np.nan)
-        rows = np.arange(m)
-        for gi, f in enumerate(FACE_LIST):
-            lengths, pieces = self.fitting_words(poses, f)
+        face_arr = np.array(["" if f is None else f for f in faces])
+        for f in FACE_LIST:
+            sel = np.flatnonzero(face_arr == f)
+            if sel.size == 0:
+                continue
+            lengths, pieces = self.fitting_words(poses[sel], f)
             w = np.argmin(lengths, axis=1)
-            L = lengths[rows, w]
-            same = fidx == gi
-            own_len = np.where(same, L, own_len)
-            own_word = np.where(same, w, own_word)
-            own_pieces[same] = pieces[rows[same], w[same]]
-            t = L / pl.speed
-            sw = np.array([0.0 if (fi == gi or fi < 0) else self.switch[FACE_LIST[fi], f]
-                           for fi in fidx])
-            t = t + np.where(same & in_push, 0.0, pl.push_overhead) + sw
-            best = np.minimum(best, t)
+            rows = np.arange(sel.size)
+            own_len[sel] = lengths[rows, w]
+            own_word[sel] = w
+            own_pieces[sel] = pieces[rows, w]
+        t = own_len / pl.speed + np.where(in_push, 0.0, pl.push_overhead)
+        best = np.minimum(best, t)
         at_goal = (np.hypot(poses[:, 0] - self.g[0], poses[:, 1] - self.g[1]) < 1e-9) & \
             (np.abs(np.pi - (np.pi - (poses[:, 2] - self.g[2])) % (2 * np.pi)) < 1e-9)
         return np.where(at_goal, 0.0, best), own_len, own_word, own_pieces
+
+    def _two_level(self, poses: NDArray[np.float64], fidx: NDArray[np.int64],
+                   in_push: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """The guide where no single push reaches the goal: min over the pre-goal poses q of
+        another face h of the two-push plan "push on this face to q (the Dubins length, walls
+        ignored), switch to h, push from q"; where the state has no face (a free robot),
+        a straight-line bound to q instead."""
+        pl = self.pl
+        q, qf = self.pre_poses, self.pre_face
+        out = np.full(poses.shape[0], np.inf)
+        start = np.where(in_push, 0.0, pl.push_overhead)
+        for fi, f in enumerate(FACE_LIST):
+            sel = np.flatnonzero(fidx == fi)
+            other = np.flatnonzero(qf != fi)
+            if sel.size == 0 or other.size == 0:
+                continue
+            D = pl.faces[f].lengths(poses[sel][:, None, :], q[other][None, :, :])[0].min(-1)
+            t = D / pl.speed + (self.switch_matrix[fi][qf[other]] + pl.push_overhead +
+                                self.pre_cost[other])[None, :]
+            out[sel] = t.min(axis=1) + start[sel]
+        free = np.flatnonzero(fidx < 0)
+        if free.size:
+            d = np.hypot(poses[free, None, 0] - q[None, :, 0],
+                         poses[free, None, 1] - q[None, :, 1])
+            out[free] = (d / pl.speed + self.min_switch + pl.push_overhead +
+                         self.pre_cost[None, :]).min(axis=1)
+        return out
 
     def h(self, n: _Node) -> float:
         """An admissible lower bound on the time to go (module docstring)."""
@@ -215,7 +276,7 @@ class _Search:
                 n.est = float(self.estimate(n.pose[None], [n.face],
                                             np.array([n.in_push]))[0][0])
             f = n.g + self.w * n.est
-        heapq.heappush(self.heap, (f, n.g, len(self.nodes) - 1))
+        heapq.heappush(self.heap, (f, -n.g, len(self.nodes) - 1))
 
     def robot_at(self, n: _Node) -> NDArray[np.float64]:
         if n.robot is not None:
@@ -284,10 +345,19 @@ class _Search:
                 if len(self.nodes) > before:
                     self._shot(len(self.nodes) - 1, child, L[ns + j], W[ns + j],
                                pieces[ns + j])
+        cands: list[_Node] = []
         for b, i in enumerate(batch):
             n = self.nodes[i]
             if (n.in_push or n.edge[0] == "root") and n.pushes < pl.settings.max_pushes:
-                moves[b] += self.switches(i, n)
+                got = self.switches(i, n)
+                moves[b] += len(got)
+                cands.extend(got)
+        if cands:
+            est = self.estimate(np.stack([c.pose for c in cands]), [c.face for c in cands],
+                                np.zeros(len(cands), dtype=bool))[0]
+            for c, e in zip(cands, est, strict=True):
+                c.est = float(e)
+                self.add(c)
         return moves
 
     def _shot(self, i: int, n: _Node, length: float, word: int,
@@ -321,11 +391,11 @@ class _Search:
         n.verified = True
         return True
 
-    def switches(self, i: int, n: _Node) -> int:
+    def switches(self, i: int, n: _Node) -> list[_Node]:
         """Lazy switch nodes to the other faces where the robot fits (:meth:`verify_switch`
         plans the repositioning when one is popped)."""
         rp = self.robot_at(n)
-        found = 0
+        found: list[_Node] = []
         for f in FACES:
             if f == n.face or not self.pl.robot_clear(n.pose[None], f, self.ws)[0]:
                 continue
@@ -333,9 +403,8 @@ class _Search:
                                              None if n.robot is not None else n.face)
             if not math.isfinite(lb):
                 continue
-            found += 1
-            self.add(_Node(n.pose, f, n.g + lb, False, n.pushes, i, ("switch", None),
-                           verified=False, bound=lb))
+            found.append(_Node(n.pose, f, n.g + lb, False, n.pushes, i, ("switch", None),
+                               verified=False, bound=lb))
         return found
 
     def verify_switch(self, i: int) -> bool:
@@ -344,8 +413,8 @@ class _Search:
         parent = self.nodes[n.parent]
         assert n.face is not None
         self.out.repositionings_planned += 1
-        rp = self.pl.repositioning(self.robot_at(parent), n.pose, n.face, self.ws,
-                                   deadline=self.deadline)
+        rp = self.pl.search_repositioning(self.robot_at(parent), n.pose, n.face, self.ws,
+                                          self.deadline)
         if rp is None:
             self.out.repositionings_failed += 1
             return False
