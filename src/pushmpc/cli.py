@@ -168,15 +168,22 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         tmp = folder.tmp
         assert tmp is not None
         try:
-            reproduce(tmp, quick=args.quick, plant=args.plant, final_dir=out)
+            results = reproduce(tmp, quick=args.quick, plant=args.plant, final_dir=out)
             status: dict[str, Any] = {"status": "completed", "report": "report.md",
                                       "results": "results.json"}
+            manip = results.get("complete_manipulation") or {}
+            if manip.get("modes"):  # the paper's template and the planner's plan, one row each
+                status["complete_manipulation"] = [
+                    {k: row[k] for k in ("mode", "pushes", "faces", "planned_duration_s",
+                                         "duration_s", "final_position_error_m",
+                                         "final_orientation_error_deg")}
+                    for row in manip["modes"]]
         except TaskFailed as exc:
             failure = exc
             status = {"status": "failed", "reason": _one_line(exc)}
-        results = tmp / "results.json"
-        if results.is_file():  # strict JSON: NaN/Infinity -> null, with a note
-            write_json(results, json.loads(results.read_text()))
+        results_file = tmp / "results.json"
+        if results_file.is_file():  # strict JSON: NaN/Infinity -> null, with a note
+            write_json(results_file, json.loads(results_file.read_text()))
         write_json(tmp / "summary.json", {**status, "plant": args.plant, "quick": args.quick})
         folder.commit()
     if failure is not None:

@@ -22,6 +22,8 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from pushmpc._schema import param as _f
 from pushmpc.control.settings import MPCSettings
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
+from pushmpc.planning.errors import PlanningError
+from pushmpc.planning.planner import SearchSettings
 from pushmpc.planning.workspace import Workspace, WorkspaceError
 from pushmpc.plants.settings import MujocoSettings
 from pushmpc.uncertainty import Disturbance, FaultSettings, SensingSettings
@@ -36,6 +38,7 @@ __all__ = [
     "RobotParams",
     "Scenario",
     "ScenarioError",
+    "SearchSettings",
     "Segment",
     "SensingSettings",
     "TaskSpec",
@@ -112,11 +115,18 @@ class Scenario:
     workspace: Workspace = field(default_factory=Workspace)
     """The room of a goal task (``[workspace]``: bounds, obstacles, clearance); the default
     is an unbounded empty floor."""
+    planner: SearchSettings = field(default_factory=SearchSettings)
+    """The push planner of a goal task (``[planner]``: ``mode = "paper"`` for the paper's
+    three-push template, the search's budget and limits); only the fields of
+    :class:`~pushmpc.planning.SearchSettings` declared with ``param()`` are settable."""
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
         return replace(self, **changes)
 
+
+_PATH_TASK_PLANNER = ("planner: the push planner applies to goal tasks (task.goal); a path "
+                      "task follows its segments as given")
 
 #: Time limit of a goal task (``task.goal``) whose file does not set ``duration`` [s]: about five
 #: times the paper's three-push task (≈ 115 s simulated). A path task's default stays 30 s.
@@ -148,7 +158,7 @@ def _key(key: Any) -> str:
 
 _SECTIONS = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
              "controller": MPCSettings, "mujoco": MujocoSettings, "sensing": SensingSettings,
-             "faults": FaultSettings}
+             "faults": FaultSettings, "planner": SearchSettings}
 
 
 @functools.cache
@@ -196,7 +206,10 @@ def _check_number(name: str, value: Any, kind: type, meta: dict[str, Any]) -> fl
 def _build(cls: type, data: Any, prefix: str) -> Any:
     if not isinstance(data, dict):
         raise ScenarioError(f"{prefix}: expected a table, got {_short(data)}")
-    known = {f.name: f for f in fields(cls)}
+    # Only fields declared with param() are settable from a file (a section's plain fields,
+    # e.g. SearchSettings' internal grid sizes, are refused as unknown); Scenario's own
+    # sections are plain fields handled below.
+    known = {f.name: f for f in fields(cls) if cls is Scenario or f.metadata}
     hints = _type_hints(cls)
     for key in data:
         full_key = f"{prefix}.{key}" if prefix else str(key)
@@ -272,7 +285,10 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
     try:
         return cls(**kwargs)
     except ValueError as exc:  # a dataclass's own cross-field check; its message names the field
-        raise ScenarioError(str(exc)) from None
+        msg = " ".join(str(exc).split())
+        if isinstance(exc, PlanningError) and prefix and not msg.startswith(prefix + "."):
+            msg = f"{prefix}.{msg}"  # SearchSettings says "time_budget_s: ..."
+        raise ScenarioError(msg) from None
 
 
 def _grid(name: str, value: Any) -> tuple[tuple[float, ...], ...]:
@@ -385,6 +401,8 @@ def check_scenario(sc: Scenario) -> None:
         if sc.task.goal is None and dist.time > sc.duration:
             raise ScenarioError(f"disturbances[{i}].time: {dist.time} s is after the end of the "
                                 f"run (duration = {sc.duration} s)")
+    if sc.task.goal is None and sc.planner != SearchSettings():
+        raise ScenarioError(_PATH_TASK_PLANNER)
     if sc.workspace.bounded or sc.workspace.obstacles:
         if sc.task.goal is None:
             raise ScenarioError("workspace: a room applies to goal tasks (task.goal); a path "
@@ -428,6 +446,8 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
         raise ScenarioError("task.segments: required (at least one [[task.segments]] table), "
                             "or task.goal for an automatic multi-push plan")
     data["task"] = task
+    if "planner" in data and "goal" not in task:
+        raise ScenarioError(_PATH_TASK_PLANNER)
     if "goal" in task and "duration" not in data:
         data["duration"] = GOAL_DEFAULT_DURATION
     sc = _build(Scenario, data, "")

@@ -69,6 +69,7 @@ __all__ = [
     "path_reference",
     "push_dict",
     "simulate",
+    "task_settings",
     "task_summary",
 ]
 
@@ -159,13 +160,42 @@ def make_controller(sc: Scenario, *, pushing_constraint: bool | None = None) -> 
     return ctrl
 
 
+def task_settings(sc: Scenario,
+                  settings: ManipulationSettings | None = None) -> ManipulationSettings:
+    """The task's settings: ``settings`` (default :class:`ManipulationSettings`) with the
+    scenario's ``[planner]`` as its search.
+
+    The merge is per field: every ``[planner]`` field that differs from its
+    :class:`~pushmpc.planning.SearchSettings` default replaces the one in ``settings.search``,
+    the others keep ``settings.search``'s (so ``make_task(sc, settings=...)`` with a
+    ``search`` of its own still works for a scenario without ``[planner]``). The paper's
+    template arcs (``settings.planner.turn_margin``) follow ``planner.turn_margin`` when the
+    scenario sets it."""
+    from dataclasses import fields
+
+    from pushmpc.planning.planner import SearchSettings
+
+    st = settings or ManipulationSettings()
+    default = SearchSettings()
+    changed = {f.name: getattr(sc.planner, f.name) for f in fields(SearchSettings)
+               if getattr(sc.planner, f.name) != getattr(default, f.name)}
+    if not changed:
+        return st
+    search = replace(st.search, **changed)
+    template = st.planner
+    if "turn_margin" in changed:
+        template = replace(template, turn_margin=search.turn_margin)
+    return replace(st, search=search, planner=template)
+
+
 def make_task(sc: Scenario, settings: ManipulationSettings | None = None) -> ManipulationTask:
-    """The multi-push task executive of a ``task.goal`` scenario."""
+    """The multi-push task executive of a ``task.goal`` scenario, planned with the scenario's
+    ``[planner]`` (merged into ``settings``: :func:`task_settings`)."""
     if sc.task.goal is None:
         raise ScenarioError("task.goal: this scenario is a path task; use make_controller(sc)")
     return ManipulationTask(sc.robot, sc.object, sc.controller, sc.task.start, sc.task.goal,
                             speed=sc.task.speed, ramp_time=sc.task.ramp_time,
-                            settings=settings, workspace=sc.workspace)
+                            settings=task_settings(sc, settings), workspace=sc.workspace)
 
 
 def make_policy(sc: Scenario) -> LTVMPC | ManipulationTask:

@@ -2,8 +2,9 @@
 
 1. Line tracking ("Tracking along a straight line"): e(0) = (0, φ, 0, 0, 0) for
    φ ∈ {0.1, 0.2, 0.4, 0.5} m, each with and without the pushing constraint.
-2. Complete manipulation ("Complete manipulation task"): (0, 0, 0) → (1.65, 0.15, π) in three
-   pushes with repositioning manoeuvres (see :mod:`pushmpc.experiments.manipulation`).
+2. Complete manipulation ("Complete manipulation task"): (0, 0, 0) → (1.65, 0.15, π) in the
+   paper's three pushes with repositioning manoeuvres, and with the planner's best plan on the
+   same task (see :mod:`pushmpc.experiments.manipulation`).
 
 Everything is written into one folder: ``report.md``, ``results.json``, the figures and the
 per-run logs. No parameter is tuned per run: every run uses the scenario below, printed in full
@@ -151,6 +152,11 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
         L.append(f"| complete task: final orientation error | 1.8° | "
                  f"{manip['final_orientation_error_deg']:.2f}° | "
                  f"{ok(manip['final_orientation_error_deg'] <= 1.8)} |")
+        auto = manip.get("auto")
+        if auto:
+            L.append(f"| complete task with the planner's best plan (beyond the paper) | — | "
+                     f"{_fmt(auto['final_position_error_m'])} m, "
+                     f"{auto['final_orientation_error_deg']:.2f}° | ours |")
     L.append("")
     L.append("## Our targets\n")
     L.append("| target | ours | met |")
@@ -207,39 +213,52 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
     L.append("")
     if manip is not None:
         L.append("## Complete manipulation\n")
-        L.append("![complete manipulation](manipulation.png)\n")
+        L.append("As in the paper, the task is run with its three-push template "
+                 "(`[planner] mode = \"paper\"`, scenarios/complete_manipulation.toml); the "
+                 "second row is the planner's best plan on the same task (`mode = \"auto\"`: "
+                 "pushes on any face, planned repositioning paths).\n")
+        L.append("![complete manipulation, the paper's template](manipulation.png)\n")
         if manip.get("video"):
             L.append(f"Animation (4× real time): [{manip['video']}]({manip['video']})\n")
-        L.append(f"Pushes: {manip['pushes']}, duration {manip['duration_s']:.1f} s, final "
-                 f"position error {_fmt(manip['final_position_error_m'])} m, orientation "
-                 f"{manip['final_orientation_error_deg']:.2f}°.\n")
+        L.append("| plan | pushes (faces) | planned [s] | executed [s] | object path [m] | "
+                 "final error [m] | final orientation error [°] | re-plans |")
+        L.append("|---|---|---|---|---|---|---|---|")
+        labels = {"paper": "the paper's template (`paper`)", "auto": "the planner's (`auto`)"}
+        for row in manip.get("modes", []):
+            L.append(f"| {labels.get(row['mode'], row['mode'])} | {row['pushes']} "
+                     f"({', '.join(row['faces'])}) | {row['planned_duration_s']:.1f} | "
+                     f"{row['duration_s']:.1f} | {_fmt(row['planned_object_path_m'], 2)} | "
+                     f"{_fmt(row['final_position_error_m'])} | "
+                     f"{row['final_orientation_error_deg']:.2f} | {row['replans']} |")
+        L.append("")
+        if manip.get("auto"):
+            L.append("![complete manipulation, the planner's plan](manipulation_auto.png)\n")
         fb = manip.get("object_feedback")
         if fb:
-            L.append(f"With our object feedback (same plan, constraint and gains) the task ends "
-                     f"{_fmt(fb['final_position_error_m'])} m and "
+            L.append(f"With our object feedback (the template, same constraint and gains) the "
+                     f"task ends {_fmt(fb['final_position_error_m'])} m and "
                      f"{fb['final_orientation_error_deg']:.2f}° from the goal.\n")
-        L.append("The plan (pushes, faces, segments) as executed:\n")
-        L.append("| push | face | segments | min robot turning radius [m] |")
-        L.append("|---|---|---|---|")
-        for i, p in enumerate(manip.get("executed", []), 1):
-            segs = ", ".join(
-                f"line {s['length']:.3f} m" if s["kind"] == "line"
-                else f"arc R = {s['radius']:.3f} m, {s['angle_deg']:+.1f}°"
-                for s in p["segments"])
-            radius = p["min_robot_turn_radius_m"]
-            radius_text = "straight" if radius is None else f"{radius:.3f}"
-            L.append(f"| {i} | {p['face']} | {segs} | {radius_text} |")
-        L.append("")
-        tmpl = manip.get("template_duration_s")
-        tmpl_text = (f"the paper's three-push template would take {tmpl:.1f} s"
-                     if tmpl is not None else "the paper's three-push template does not fit")
-        L.append(f"The plan was chosen by the planner ({manip.get('plan_stage', '')}), "
-                 f"{manip['planned_pushes']} pushes in {manip['planned_duration_s']:.1f} s "
-                 f"nominal, {_fmt(manip['planned_object_path_m'], 2)} m of object path; "
-                 f"{tmpl_text}. The sticking limit bounds the robot's turning radius from "
-                 "below (p_x / μ_pusher = 1.33 m here, planned at 75 % of the curvature), so "
-                 "turning the package by π takes long arcs; the paper does not give its "
-                 "friction, so its (more compact) paths are not reproducible exactly.\n")
+        for label, pushes in (("the paper's template", manip.get("executed", [])),
+                              ("the planner's plan", (manip.get("auto") or {}).get("executed",
+                                                                                  []))):
+            if not pushes:
+                continue
+            L.append(f"The pushes of {label} as executed:\n")
+            L.append("| push | face | segments | min robot turning radius [m] |")
+            L.append("|---|---|---|---|")
+            for i, p in enumerate(pushes, 1):
+                segs = ", ".join(
+                    f"line {s['length']:.3f} m" if s["kind"] == "line"
+                    else f"arc R = {s['radius']:.3f} m, {s['angle_deg']:+.1f}°"
+                    for s in p["segments"])
+                radius = p["min_robot_turn_radius_m"]
+                radius_text = "straight" if radius is None else f"{radius:.3f}"
+                L.append(f"| {i} | {p['face']} | {segs} | {radius_text} |")
+            L.append("")
+        L.append("The sticking limit bounds the robot's turning radius from below "
+                 "(p_x / μ_pusher = 1.33 m here, planned at 75 % of the curvature), so turning "
+                 "the package by π takes long arcs; the paper does not give its friction, so "
+                 "its (more compact) paths are not reproducible exactly.\n")
         room = manip.get("room")
         if room:
             L.append("![complete manipulation in a 4 × 3 m room](manipulation_room.png)\n")
@@ -287,7 +306,7 @@ def reproduce(out: Path, quick: bool = False, plant: str = "mujoco",
     """Run everything, write ``report.md`` and ``results.json`` into ``out``; print a summary."""
     t0 = time.perf_counter()
     n_line = 3 * len(QUICK_PHIS if quick else PAPER_PHIS)
-    bar = Progress(n_line + (2 if quick else 3), "reproduce", unit="runs")
+    bar = Progress(n_line + (3 if quick else 4), "reproduce", unit="runs")
     try:
         rows, fb_rows, runs = line_tracking(out, plant, quick, bar)
         manip = reproduce_manipulation(out, plant, quick, bar)
