@@ -3,7 +3,9 @@
 Exit codes: 0 the job completed; 2 bad input (one line on stderr naming the field or flag and
 the allowed values; nothing written); 3 the run started but could not finish its task (one line
 saying why; the output folder is still written, its summary.json has ``"status": "failed"`` and
-the reason); 1 an unexpected internal error (one line; ``--debug`` shows the traceback);
+the reason; a goal task with no plan writes ``"status": "no_plan"``, the reason, its kind and a
+``paths.png`` of why, named at the end of the line); 1 an unexpected internal error (one
+line; ``--debug`` shows the traceback);
 130/143 interrupted by SIGINT/SIGTERM (the temporary output folder is removed). Output folders
 never replace a user's files (:mod:`pushmpc.outfolder`).
 """
@@ -21,6 +23,7 @@ from pushmpc.control.settings import QP_SOLVERS
 from pushmpc.interfaces import TaskFailed
 from pushmpc.interrupts import Terminated, signals_raise
 from pushmpc.outfolder import OutputError, OutputFolder, default_out
+from pushmpc.planning.errors import PlanningError
 from pushmpc.scenario import ScenarioError, check_scenario, load_scenario
 
 __all__ = ["main"]
@@ -63,6 +66,30 @@ def _write_failure(exc: TaskFailed, sc: Any, tmp: Path) -> None:
         "pushing_constraint": sc.controller.pushing_constraint})
 
 
+def _write_no_plan(exc: Any, sc: Any, tmp: Path) -> None:
+    """The outputs of a goal task that has no plan (a :class:`PlanningError` before the first
+    step): ``paths.png`` (the room, the start and goal footprints, the robot at each of their
+    faces, the poses the search reached and the walls/obstacles in the way) and a summary with
+    ``status = "no_plan"``, the reason and its kind."""
+    import numpy as np
+
+    from pushmpc.experiments.io import write_json
+    from pushmpc.viz import plot_no_plan
+
+    reason = _one_line(exc)
+    tried = np.asarray(getattr(exc, "tried", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
+    blockers = [str(b) for b in getattr(exc, "blockers", ())]
+    write_json(tmp / "summary.json", {
+        "status": "no_plan", "reason": reason, "kind": getattr(exc, "kind", "invalid"),
+        "blockers": blockers, "tried_poses": len(tried), "scenario": sc.name,
+        "plant": sc.plant, "start": list(sc.task.start), "goal": list(sc.task.goal),
+        "planner_mode": sc.planner.mode, "picture": "paths.png"})
+    plot_no_plan(tmp / "paths.png", sc.workspace, sc.object.size, sc.robot, sc.task.start,
+                 sc.task.goal, tried=tried, blockers=blockers,
+                 title=f"{sc.name}: no plan ({getattr(exc, 'kind', 'invalid')}): "
+                       f"{reason[:150]}{'…' if len(reason) > 150 else ''}")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = Path(args.scenario)
     sc = load_scenario(scenario)
@@ -82,6 +109,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from pushmpc.simulation import make_plant, make_policy, simulate
 
     failure: TaskFailed | None = None
+    no_plan = False
     # BLAS on one thread, as in a sweep's workers: the controller's matrices are small, and a
     # run exported from a sweep (--export KEY) then reproduces the ledger's row to the last bit.
     with folder, threadpool_limits(limits=1):
@@ -112,9 +140,16 @@ def cmd_run(args: argparse.Namespace) -> int:
                 write_mcap(res.log, tmp / "run.mcap", plans=rec.plans, Ts=sc.controller.Ts)
         except TaskFailed as exc:
             failure = exc
-            _write_failure(exc, sc, tmp)
+            no_plan = (isinstance(exc, PlanningError) and sc.task.goal is not None
+                       and getattr(exc, "partial_result", None) is None)
+            if no_plan:
+                _write_no_plan(exc, sc, tmp)
+            else:
+                _write_failure(exc, sc, tmp)
         folder.commit()
     if failure is not None:
+        if no_plan:
+            raise RunFailed(f"{_one_line(failure)} (picture: {out}/paths.png)") from failure
         raise RunFailed(f"{_one_line(failure)} (outputs so far in {out})") from failure
     s = res.summary
     head = (f"{sc.name}: {s['pushes']} pushes, " if res.task is not None else f"{sc.name}: ")

@@ -354,15 +354,25 @@ def _check_pose_in_workspace(sc: Scenario, name: str, pose: tuple[float, float, 
     import numpy as np
 
     from pushmpc.geometry import box_corners
+    from pushmpc.planning.errors import fmt_pose
 
     ws = sc.workspace
     corners = box_corners(pose, sc.object.size[0], sc.object.size[1])[None]
-    where = f"{name}: the package at {list(pose)}"
+    where = f"{name}: the package at {fmt_pose(pose)}"
     if ws.bounds is not None and ws.wall_distance(corners)[0] < ws.clearance - 1e-12:
         raise ScenarioError(f"{where} is not inside workspace.bounds {list(ws.bounds)} with "
                             f"workspace.clearance = {ws.clearance} m")
     for i, poly in enumerate(ws.obstacles):
         d = Workspace(obstacles=(poly,)).obstacle_distance(corners)[0]
+        if d <= 0.0:
+            import shapely
+
+            box = shapely.Polygon(corners[0])
+            area = float(box.intersection(shapely.Polygon(poly)).area)
+            what = (f"by {area:.4f} m² ({100.0 * area / box.area:.0f} % of its footprint)"
+                    if area > 0.0 else "(touching it)")
+            raise ScenarioError(f"{where} overlaps workspace.obstacles[{i}] {what}; move "
+                                f"{name} or the obstacle")
         if d < ws.clearance - 1e-12:
             raise ScenarioError(f"{where} is {float(np.round(d, 4))} m from "
                                 f"workspace.obstacles[{i}], closer than workspace.clearance = "

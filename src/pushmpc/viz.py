@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from pushmpc.geometry import box_corners
 from pushmpc.model.params import RobotParams
 
-__all__ = ["plot_lateral", "plot_manipulation", "plot_paths"]
+__all__ = ["plot_lateral", "plot_manipulation", "plot_no_plan", "plot_paths"]
 
 ROBOT_C, OBJECT_C, REF_C = "tab:blue", "tab:red", "goldenrod"
 
@@ -204,6 +204,105 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
     ax.legend(handles=handles, loc="best", fontsize=7)
     if title:
         ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _wall_segments(bounds: tuple[float, float, float, float]) -> dict[str, Any]:
+    """The four sides of the room, keyed by their blocker names (``"wall x = 4.0"``)."""
+    from pushmpc.planning.diagnose import wall_name
+
+    x0, y0, x1, y1 = bounds
+    return {wall_name("x", x0): ((x0, x0), (y0, y1)), wall_name("x", x1): ((x1, x1), (y0, y1)),
+            wall_name("y", y0): ((x0, x1), (y0, y0)), wall_name("y", y1): ((x0, x1), (y1, y1))}
+
+
+def plot_no_plan(path: str | Path, workspace: Any, size: tuple[float, float],
+                 robot: RobotParams, start: ArrayLike, goal: ArrayLike, *,
+                 tried: ArrayLike | None = None, blockers: Sequence[str] = (),
+                 title: str = "") -> None:
+    """Why a goal task has no plan, in the plane [m] (``paths.png`` of a no-plan run).
+
+    The room (walls, obstacles labelled with their index in ``workspace.obstacles``), the
+    package's footprint at the start (black) and the goal (green, dashed, heading arrow), the
+    robot's footprint (body and bumper) touching each face of both (green where it fits inside
+    the room and ``clearance`` from the obstacles, red where not), the object poses the search
+    reached (``tried``, (n, 3): small faint arrows) and the walls and obstacles named in
+    ``blockers`` (``"workspace.obstacles[2]"``, ``"wall x = 4.0"``: drawn red and thick).
+    """
+    from matplotlib.lines import Line2D
+
+    from pushmpc.planning.faces import face_kinematics
+    from pushmpc.planning.footprint import robot_footprint
+    from pushmpc.planning.sweeps import rect_corners
+
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    handles = _draw_room(ax, workspace)
+    named = set(blockers)
+    for i, poly in enumerate(workspace.obstacles):
+        pts = np.asarray(poly)
+        hot = f"workspace.obstacles[{i}]" in named
+        if hot:
+            ax.add_patch(Polygon(pts, closed=True, fc="tab:red", ec="darkred", lw=2.2,
+                                 alpha=0.55, zorder=2.5))
+        cx, cy = pts.mean(axis=0)
+        ax.annotate(f"[{i}]", (cx, cy), ha="center", va="center", fontsize=8,
+                    color="darkred" if hot else "black", weight="bold", zorder=9)
+    if workspace.bounds is not None:
+        for name, (xs, ys) in _wall_segments(workspace.bounds).items():
+            if name in named:
+                ax.plot(xs, ys, color="tab:red", lw=4.0, solid_capstyle="butt", zorder=2.6)
+    if named:
+        handles.append(Line2D([], [], color="tab:red", lw=4.0, label="blocking"))
+    s = np.asarray(start, dtype=float).reshape(3)
+    g = np.asarray(goal, dtype=float).reshape(3)
+    t = np.zeros((0, 3)) if tried is None else np.asarray(tried, dtype=float).reshape(-1, 3)
+    if len(t):
+        t = t[np.all(np.isfinite(t), axis=1)]
+        step = max(1, len(t) // 2000)
+        t = t[::step]
+        arrow = 0.25 * min(size)
+        ax.quiver(t[:, 0], t[:, 1], arrow * np.cos(t[:, 2]), arrow * np.sin(t[:, 2]),
+                  angles="xy", scale_units="xy", scale=1.0, color="tab:purple", alpha=0.25,
+                  width=0.002, zorder=1.2)
+        ax.plot(t[:, 0], t[:, 1], ".", ms=2, color="tab:purple", alpha=0.3, zorder=1.2)
+        handles.append(Line2D([], [], color="tab:purple", marker=".", ls="", alpha=0.5,
+                              label=f"poses the search reached ({len(t)})"))
+    kin = face_kinematics(size, robot.bumper_offset, 1.0, 1.0)
+    fp = robot_footprint(robot)
+    for pose in (s, g):
+        for f in kin.values():
+            corners = rect_corners(f.robot_poses(pose)[None], fp)
+            fits = bool(workspace.poses_clear(corners)[0])
+            col = "tab:green" if fits else "tab:red"
+            ax.add_patch(Polygon(corners[0], closed=True, fill=True, fc=col, alpha=0.12,
+                                 ec=col, lw=0.9, zorder=4))
+    ax.add_patch(Polygon(box_corners(s, *size), closed=True, fill=False, ec="black", lw=1.4,
+                         zorder=6))
+    ax.add_patch(Polygon(box_corners(g, *size), closed=True, fill=False, ec="tab:green", ls="--",
+                         lw=1.4, zorder=6))
+    arrow = 0.6 * max(size)
+    for pose, col in ((s, "black"), (g, "tab:green")):
+        ax.annotate("", (pose[0] + arrow * np.cos(pose[2]), pose[1] + arrow * np.sin(pose[2])),
+                    (pose[0], pose[1]), arrowprops={"arrowstyle": "->", "color": col, "lw": 1.2},
+                    zorder=7)
+    ax.plot(g[0], g[1], marker="*", ms=12, color="tab:green", zorder=8)
+    handles += [
+        Line2D([], [], color="black", lw=1.4, label="package at the start"),
+        Line2D([], [], color="tab:green", ls="--", marker="*", lw=1.4, label="package at the goal"),
+        Polygon(np.zeros((3, 2)), fc="tab:green", alpha=0.3, ec="tab:green",
+                label="robot at a face: fits"),
+        Polygon(np.zeros((3, 2)), fc="tab:red", alpha=0.3, ec="tab:red",
+                label="robot at a face: blocked"),
+    ]
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3)
+    ax.legend(handles=handles, loc="best", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9, wrap=True)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
