@@ -188,10 +188,11 @@ def test_unreachable_goal_raises_a_planning_error() -> None:
     assert isinstance(info.value, TaskFailed) and "\n" not in str(info.value)
     split = Workspace(bounds=(-2.5, -2.5, 2.5, 2.5),
                       obstacles=(((-0.1, -2.5), (0.1, -2.5), (0.1, 2.5), (-0.1, 2.5)),))
-    with pytest.raises(PlanningError, match="no plan") as info:
+    with pytest.raises(PlanningError, match="is enclosed") as info:
         planner(split, settings=SearchSettings(max_pushes=2)).plan(
             (-1.3, 0.0, 0.0), (1.3, 0.0, 0.0))
-    assert "\n" not in str(info.value)
+    assert "\n" not in str(info.value) and info.value.kind == "impossible"
+    assert "workspace.obstacles[0]" in info.value.blockers
     # pinned against the top wall, heading −30°: the robot fits only behind the front face,
     # whose pushes run into the wall
     pinned = Workspace(bounds=(0.0, 0.0, 5.0, 5.0))

@@ -60,7 +60,8 @@ def test_only_fields_without_metadata_are_internal() -> None:
     """The settable keys are exactly the fields declared with param()."""
     public = {f.name for f in fields(SearchSettings) if f.metadata}
     assert public == {"mode", "time_budget_s", "improve", "max_pushes", "turn_margin",
-                      "weight", "max_expansions", "region_margin", "refine", "delta"}
+                      "weight", "max_expansions", "repositioning_time_s", "region_margin", "refine",
+                      "delta"}
     for f in fields(SearchSettings):
         if not f.metadata:
             with pytest.raises(ScenarioError, match=rf"^planner\.{f.name}: unknown key"):

@@ -22,6 +22,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pushmpc.planning.diagnose import diagnose
 from pushmpc.planning.errors import PlanningError, _wrap, fmt_pose
 from pushmpc.planning.problem import (
     PLAN_MODES,
@@ -64,6 +65,13 @@ class PushPlanner(PushProblem):
         if current_face is not None and current_face not in FACES:
             raise PlanningError(f"current_face: {current_face!r} is not a face")
         ws = self.relaxed(s, robot_pose, current_face)
+        # a task that certainly has no plan is refused at once, naming what blocks it (pure
+        # geometry, milliseconds; the search could spend its whole budget to find nothing)
+        impossible = diagnose(self.robot, self.size, self.mu_pusher, ws, s, g,
+                              turn_margin=self.settings.turn_margin, robot_pose=robot_pose,
+                              current_face=current_face)
+        if impossible is not None:
+            raise impossible
         if not self.box_clear(g[None], ws)[0]:
             raise PlanningError(f"goal: the package at {fmt_pose(g, 3)} is outside the "
                                 "room or closer than the clearance to an obstacle",

@@ -53,6 +53,7 @@ _CELL = 0.1
 _HEADING_BINS = 32
 _BATCH = 8
 _PRE_PER_FACE = 40
+_PRE_RADIUS = 2.5
 FACE_LIST = tuple(FACES)
 
 
@@ -155,7 +156,8 @@ class _Search:
                                  NDArray[np.int64]]:
         """Poses of a coarse lattice over the region (0.25 m, 16 headings) from which a
         Dubins push on a face reaches the goal inside the walls, with that push's time and the
-        face's index: the second level of :meth:`estimate` (the cheapest 40 per face)."""
+        face's index: the second level of :meth:`estimate` (within 2.5 m of the goal, the
+        cheapest 40 per face)."""
         pl = self.pl
         x0, y0, x1, y1 = self.region
         h = 0.25
@@ -164,6 +166,7 @@ class _Search:
         th = np.linspace(-math.pi, math.pi, 16, endpoint=False)
         X, Y, T = np.meshgrid(xs, ys, th, indexing="ij")
         P = np.stack([X.ravel(), Y.ravel(), T.ravel()], axis=1)
+        P = P[np.hypot(P[:, 0] - self.g[0], P[:, 1] - self.g[1]) <= _PRE_RADIUS]
         P = P[pl.box_clear(P, self.ws)]
         poses, costs, faces = [], [], []
         for fi, f in enumerate(FACE_LIST):

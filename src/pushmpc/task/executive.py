@@ -64,7 +64,6 @@ from pushmpc.interfaces import ControlStep, Measurement, Status, TaskFailed
 from pushmpc.model.limit_surface import LimitSurface
 from pushmpc.model.params import ObjectParams, RobotParams
 from pushmpc.model.robot import wrap_angle
-from pushmpc.planning.diagnose import diagnose
 from pushmpc.planning.errors import PlanningError
 from pushmpc.planning.planner import PushPlanner, SearchSettings, TaskPlan, push_length
 from pushmpc.planning.pushes import (
@@ -172,12 +171,6 @@ class ManipulationTask:
                                    speed=self.speed, ramp_time=self.ramp_time,
                                    settle=st.push_settle, reposition=st.reposition,
                                    settings=st.search, template=st.planner)
-        # a task that certainly has no plan is refused at once, naming what blocks it (pure
-        # geometry, milliseconds; the search could spend its whole budget to find nothing)
-        impossible = diagnose(robot, self.size, obj.mu_pusher, self.workspace, self.start,
-                              self.goal, turn_margin=st.search.turn_margin)
-        if impossible is not None:
-            raise impossible
         self.task_plan: TaskPlan = self.planner.plan(self.start, self.goal)
         """The initial plan (nominal, from the start pose), with its repositionings and time."""
         self.plan: list[PushAction] = list(self.task_plan.pushes)
