@@ -70,11 +70,15 @@ class Status(enum.Enum):
     bounded deceleration towards rest."""
     DONE = "done"
     """A task has finished: the command is zero and stays zero."""
+    HOLD = "hold"
+    """A task waits for a re-plan computed off the control loop: a bounded deceleration to
+    rest (:class:`pushmpc.task.worker.Hold`), no QP."""
 
     @property
     def ok(self) -> bool:
-        """True when the command comes from a solved QP (or a finished task)."""
-        return self in (Status.SOLVED, Status.DONE)
+        """True when the command comes from a solved QP (or a finished task, or a task's hold
+        while it re-plans)."""
+        return self in (Status.SOLVED, Status.DONE, Status.HOLD)
 
 
 class Plan:

@@ -51,7 +51,7 @@ def summarize(log: dict[str, NDArray[Any]], Ts: float) -> dict[str, Any]:
         "max_position_error_m": float(pos.max()),
         "max_lateral_slip_m": float(np.abs(py - py[0]).max()),
         "contact_lost_s": float(lost[:-1].sum() * Ts) if n > 1 else 0.0,
-        "qp_failures": int(sum(1 for s in status if s != "solved")),
+        "qp_failures": int(sum(1 for s in status if s not in ("solved", "hold"))),
         "max_push_slack": float(np.nanmax(log["push_slack"])) if n else 0.0,
         "step_time_ms": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
         "steps": int(n),

@@ -46,12 +46,23 @@ forms the next command. A controller that takes over is reset with the command b
 ``ControlStep.phase`` is ``push1``, ``back1``, ``around1``, ``approach1``, ``push2``, … (a
 recovery's manoeuvre and the push that continues after it are numbered like any other);
 ``ControlStep.done`` turns true on the step at which the last push has settled.
+
+Planning off the loop
+---------------------
+Each re-plan (the rest, a correction, the repositioning search) is a job of a
+:class:`~pushmpc.task.worker.PlanningWorker`: ``planning = "inline"`` (default; simulations)
+runs it inside ``step`` as without a worker; ``"thread"`` (the ROS node) on a thread, while the
+phase is ``plan<n>`` and :class:`~pushmpc.task.worker.Hold` brakes to rest; the result is
+adopted at the first step that finds it done, from that step's measurement.
 """
 
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -76,6 +87,15 @@ from pushmpc.planning.pushes import (
 from pushmpc.planning.repositioning import Repositioning, RepositionSettings
 from pushmpc.planning.robot_reference import RobotPathReference
 from pushmpc.planning.workspace import Workspace
+from pushmpc.task.worker import (
+    Hold,
+    PendingPlan,
+    PlanningStats,
+    PlanningWorker,
+    plan_job,
+    repositioning_job,
+    shifted,
+)
 
 __all__ = ["ContactError", "ContactLostError", "ManipulationSettings", "ManipulationTask",
            "TaskTimeoutError"]
@@ -134,6 +154,11 @@ class ManipulationSettings:
     """Position [m] and heading [rad] error at the end beyond which a correction is planned."""
     max_corrections: int = 1
     """Corrective re-plans at the end of the task."""
+    planning: str = "inline"
+    """Where re-plans run: ``"inline"`` (inside ``step``: deterministic, for simulations whose
+    plant waits) or ``"thread"`` (on a background thread while the robot holds: for a robot
+    that does not wait, the ROS node); see the module docstring."""
+
 
 
 class ManipulationTask:
@@ -174,6 +199,7 @@ class ManipulationTask:
         """The initial plan (nominal, from the start pose), with its repositionings and time."""
         self.plan: list[PushAction] = list(self.task_plan.pushes)
         """The initial plan's pushes."""
+        self._worker = PlanningWorker(st.planning)
         self.reset()
 
     @property
@@ -182,7 +208,13 @@ class ManipulationTask:
         return self.plan[0].robot_start()
 
     def reset(self) -> None:
-        """Start over from the first push (the robot at rest at :attr:`robot_start`)."""
+        """Start over from the first push (the robot at rest at :attr:`robot_start`); a pending
+        re-plan is cancelled."""
+        self._worker.cancel()
+        self._pending: PendingPlan | None = None
+        self._hold: Hold | None = None
+        self.planning_stats = PlanningStats()
+        """Re-plans run, control time held waiting for them, their wall time."""
         self._current = self.task_plan
         self._j = 0
         action = self._current.pushes[0]
@@ -207,6 +239,17 @@ class ManipulationTask:
         self.done = False
         """True once the last push has settled."""
 
+    def close(self) -> None:
+        """Cancel a pending re-plan and end the planning thread (idempotent)."""
+        self._worker.close()
+        self._pending = None
+
+    def __enter__(self) -> ManipulationTask:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     # ------------------------------------------------------------------ bookkeeping
     @property
     def phase(self) -> str:
@@ -214,18 +257,18 @@ class ManipulationTask:
         return f"{self._kind}{self._n_push}"
 
     @property
-    def controller(self) -> LTVMPC:
-        """The controller of the current phase."""
-        return self._ctrl
+    def controller(self) -> LTVMPC | Hold:
+        """The controller of the current phase (the :class:`Hold` while a re-plan runs)."""
+        return self._hold if self._hold is not None else self._ctrl
 
     @property
     def current_plan(self) -> TaskPlan:
         """The plan being executed (the initial one until the rest is planned again)."""
         return self._current
 
-    def _log(self, t: float, kind: str, detail: str) -> None:
+    def _log(self, t: float, kind: str, detail: str, **extra: Any) -> None:
         self.events.append({"t": float(t), "kind": kind, "push": self._n_push,
-                            "detail": detail})
+                            "detail": detail, **extra})
 
     def count(self, kind: str) -> int:
         """How many events of ``kind`` were logged."""
@@ -270,8 +313,10 @@ class ManipulationTask:
         try:
             return self._step(measurement)
         except TaskFailed:
+            self._worker.cancel()
             raise
         except Exception as exc:
+            self._worker.cancel()
             msg = " ".join(str(exc).split())
             raise TaskFailed(f"internal error in phase {self.phase} at t = {measurement.t:.1f} s: "
                              f"{type(exc).__name__}: {msg}") from exc
@@ -285,13 +330,15 @@ class ManipulationTask:
         if t > st.max_duration:
             raise TaskTimeoutError(f"the task did not finish within max_duration = "
                                    f"{st.max_duration} s (phase {self.phase})")
-        cmd = self._ctrl.command
+        cmd = self.controller.command
         gap, overlap = bumper_gap(meas.robot_pose, meas.object_pose, self.size,
                                   self.robot.bumper_offset, self.robot.bumper_width)
         face = self.executed[-1].face if self._kind == "push" else self._next_face
         contact = self._contact(meas, gap, overlap, face)
         finished = False
-        if self._kind == "push":
+        if self._pending is not None:
+            finished = self._poll(meas, cmd)
+        elif self._kind == "push":
             lost = self._lost(meas, gap, overlap, face)
             if lost and self._lost_since is None:
                 self._lost_since = t
@@ -313,15 +360,53 @@ class ManipulationTask:
                     f"{st.contact_timeout:.1f} s after the approach reference ended "
                     f"(t = {t:.1f} s, measured gap {gap * 1e3:.1f} mm, overlap "
                     f"{overlap * 1e3:.0f} mm; needs gap <= {st.contact_gap * 1e3:.1f} mm)")
+        pushing = "push" in (self._kind, self._pending.kind if self._pending else "")
         contact = self._contact(meas, gap, overlap,
-                                self.executed[-1].face if self._kind == "push"
-                                else self._next_face)
-        step = self._ctrl.step(meas)
+                                self.executed[-1].face if pushing else self._next_face)
+        step = self.controller.step(meas)
         obj_ref = step.object_reference if self._kind == "push" else self._obj_hold
         if finished:
             self.done = True
         return replace(step, phase=self.phase, contact=contact, object_reference=obj_ref,
                        done=finished)
+
+    # ------------------------------------------------------------------ planning jobs
+    def _await(self, meas: Measurement, cmd: tuple[float, float], label: str,
+               fn: Callable[..., Any], args: tuple[Any, ...],
+               then: Callable[[Any, Measurement, tuple[float, float]], bool]) -> bool:
+        """Run ``fn(*args)`` on the worker; ``then(result, meas, cmd) -> finished`` adopts the
+        result (inline: now; else at the first step that finds it done, holding meanwhile)."""
+        self.planning_stats.jobs += 1
+        job = self._worker.submit(fn, *args, label=label)
+        if self._worker.mode == "inline":
+            self.planning_stats.wall_s += job.wall_time
+            return then(job.result(), meas, cmd)
+        self._log(meas.t, "planning_started", label, wall=time.time())
+        src = self._hold if self._hold is not None else self._ctrl
+        if self._hold is None:  # not a job chained from the previous one's result
+            self._obj_hold = np.asarray(meas.object_pose, dtype=float).copy()
+        self._pending = PendingPlan(job, then, float(meas.t), label, self._kind)
+        self._hold = Hold(self.robot, self._push_settings.Ts, src.reference, cmd,
+                          src.last_input)
+        self._kind = "plan"
+        return False
+
+    def _poll(self, meas: Measurement, cmd: tuple[float, float]) -> bool:
+        """Adopt the pending job's result if it is done; keep holding if not."""
+        p = self._pending
+        assert p is not None
+        if not p.job.done():
+            return False
+        self._pending = None
+        self._kind = p.kind
+        self.planning_stats.wait_s += float(meas.t) - p.t
+        self.planning_stats.wall_s += p.job.wall_time
+        self._log(meas.t, "planning_done", f"{p.label}: {p.job.wall_time:.3f} s wall, "
+                  f"held {meas.t - p.t:.1f} s", wall=time.time(), wall_s=p.job.wall_time)
+        finished = p.then(p.job.result(), meas, cmd)
+        if self._pending is None:
+            self._hold = None
+        return finished
 
     # ------------------------------------------------------------------ transitions
     def _push_ended(self, meas: Measurement, cmd: tuple[float, float]) -> bool:
@@ -335,17 +420,22 @@ class ManipulationTask:
                     self._corrections >= st.max_corrections:
                 return True
             self._corrections += 1
-            try:
-                plan = self.planner.plan(obj, self.goal, robot_pose=meas.robot_pose,
-                                         current_face=self.executed[-1].face)
-            except PlanningError as exc:
-                self._log(meas.t, "correction_failed", str(exc))
-                return True
-            self._log(meas.t, "correction", f"{pos * 1e3:.1f} mm, {math.degrees(ang):.2f} deg "
-                      f"from the goal: {len(plan.pushes)} more push(es)")
-            self._adopt(plan, meas, cmd)
-            return False
+            return self._await(meas, cmd, "correction", plan_job,
+                               (self.planner, self.goal, obj,
+                                np.asarray(meas.robot_pose, dtype=float),
+                                self.executed[-1].face), partial(self._corrected, pos, ang))
         self._reposition_for(self._j + 1, meas, cmd)
+        return False
+
+    def _corrected(self, pos: float, ang: float, plan: TaskPlan | PlanningError,
+                   meas: Measurement, cmd: tuple[float, float]) -> bool:
+        """Adopt a correction's plan (True: none, the task ends here)."""
+        if isinstance(plan, PlanningError):
+            self._log(meas.t, "correction_failed", str(plan))
+            return True
+        self._log(meas.t, "correction", f"{pos * 1e3:.1f} mm, {math.degrees(ang):.2f} deg "
+                  f"from the goal: {len(plan.pushes)} more push(es)")
+        self._adopt(plan, meas, cmd)
         return False
 
     def _adopt(self, plan: TaskPlan, meas: Measurement, cmd: tuple[float, float]) -> None:
@@ -369,36 +459,35 @@ class ManipulationTask:
         if planned is not None and planned.direction and not shortest:
             dirs.append(planned.direction)
         dirs += [d for d in (1, -1) if d not in dirs]
-        ws = self.planner._relaxed(np.asarray(meas.object_pose, float), meas.robot_pose, None)
-        rp = None
-        for room in (ws, replace(ws, clearance=0.5 * ws.clearance)):
-            for d in dirs:
-                rp = self.planner.check_repositioning(meas.robot_pose, meas.object_pose,
-                                                      nxt.face, d, room, t0=meas.t)
-                if rp is not None:
-                    break
-            if rp is not None:
-                if room is not ws:
-                    self._log(meas.t, "reduced_clearance", f"the manoeuvre to the {nxt.face} "
-                              f"face keeps {rp.workspace_clearance * 1e3:.0f} mm from the room, "
-                              f"less than the {ws.clearance * 1e3:.0f} mm planned")
-                break
-        if rp is None:
-            try:
-                plan = self.planner.plan(meas.object_pose, self.goal,
-                                         robot_pose=meas.robot_pose,
-                                         current_face=self.executed[-1].face)
-            except PlanningError as exc:
-                self._log(meas.t, "fallback", f"the manoeuvre to the {nxt.face} face is blocked "
-                          f"and no new plan was found ({exc}); keeping the planned way")
-                rp = self.planner.fallback_repositioning(meas.robot_pose, meas.object_pose,
-                                                         nxt.face, dirs[0], meas.t)
-            else:
-                self._log(meas.t, "replan", f"the manoeuvre to the {nxt.face} face is blocked: "
-                          f"new plan with {len(plan.pushes)} push(es) on "
-                          f"{', '.join(plan.faces)}")
-                self._adopt(plan, meas, cmd)
-                return
+        self._await(meas, cmd, f"manoeuvre to the {nxt.face} face", repositioning_job,
+                    (self.planner, self.goal, np.asarray(meas.robot_pose, dtype=float),
+                     np.asarray(meas.object_pose, dtype=float), nxt.face, dirs, float(meas.t),
+                     self.executed[-1].face),
+                    partial(self._repositioned, j, dirs))
+
+    def _repositioned(self, j: int, dirs: list[int], found: tuple[Any, ...],
+                      meas: Measurement, cmd: tuple[float, float]) -> bool:
+        """Adopt the manoeuvre to push ``j``'s face (or the new plan, or the fallback)."""
+        nxt = self._current.pushes[j]
+        if found[0] == "repo":
+            _, rp, clearance, reduced = found
+            if reduced:
+                self._log(meas.t, "reduced_clearance", f"the manoeuvre to the {nxt.face} "
+                          f"face keeps {rp.workspace_clearance * 1e3:.0f} mm from the room, "
+                          f"less than the {clearance * 1e3:.0f} mm planned")
+            rp = shifted(rp, meas.t)
+        elif isinstance(found[1], PlanningError):
+            self._log(meas.t, "fallback", f"the manoeuvre to the {nxt.face} face is blocked "
+                      f"and no new plan was found ({found[1]}); keeping the planned way")
+            rp = self.planner.fallback_repositioning(meas.robot_pose, meas.object_pose,
+                                                     nxt.face, dirs[0], meas.t)
+        else:
+            plan = found[1]
+            self._log(meas.t, "replan", f"the manoeuvre to the {nxt.face} face is blocked: "
+                      f"new plan with {len(plan.pushes)} push(es) on "
+                      f"{', '.join(plan.faces)}")
+            self._adopt(plan, meas, cmd)
+            return False
         self._j = j
         self._next_face = nxt.face
         self._repo = rp
@@ -410,14 +499,12 @@ class ManipulationTask:
         self._ctrl.reset(*cmd)
         self._ref = rp.reference
         self._kind = rp.reference.label_at(meas.t)
+        return False
 
     def _start_push(self, meas: Measurement, cmd: tuple[float, float]) -> None:
         """Contact made: re-plan push ``j`` from the measured object pose and start it."""
         self._n_push += 1
-        action = self._replan_push(meas)
-        if action is None:
-            return  # a new plan with a repositioning first was adopted
-        self._begin_push(action, meas, cmd)
+        self._replan_push(meas, cmd)
 
     def _begin_push(self, action: PushAction, meas: Measurement,
                     cmd: tuple[float, float]) -> None:
@@ -429,8 +516,9 @@ class ManipulationTask:
         self._kind = "push"
         self._lost_since = None
 
-    def _replan_push(self, meas: Measurement) -> PushAction | None:
-        """Push ``j`` from the measured pose (module docstring: retarget, re-plan, fallback)."""
+    def _replan_push(self, meas: Measurement, cmd: tuple[float, float]) -> None:
+        """Start push ``j`` from the measured pose (module docstring: retarget, re-plan,
+        fallback)."""
         st = self.settings
         obj = np.asarray(meas.object_pose, dtype=float)
         planned = self._current.pushes[self._j]
@@ -447,33 +535,44 @@ class ManipulationTask:
                                      self.object.mu_pusher, st.planner, first=k, turn=turn)[0]
                 self._log(meas.t, "replan", f"push {self._n_push}: template re-planned from "
                           "the measured pose")
-                return action
+                self._begin_push(action, meas, cmd)
+                return
             except PlanningError as exc:
                 self._log(meas.t, "replan_failed", f"template: {exc}")
         nominal = float(self.planner.push_time(push_length(planned)))
-        ws = self.planner._relaxed(obj, meas.robot_pose, face)
+        ws = self.planner.relaxed(obj, meas.robot_pose, face)
         got = self.planner.retarget(obj, face, target,
                                     max_time=st.replan_slack * nominal + 5.0, ws=ws)
         if got is not None:
             self._log(meas.t, "replan", f"push {self._n_push} on the {face} face re-planned "
                       "from the measured pose")
-            return got[0]
-        try:
-            plan = self.planner.plan(obj, self.goal, robot_pose=meas.robot_pose,
-                                     current_face=face)
-        except PlanningError as exc:
-            self._log(meas.t, "fallback", f"push {self._n_push}: no re-plan ({exc}); "
+            self._begin_push(got[0], meas, cmd)
+            return
+        self._await(meas, cmd, f"push {self._n_push}: the rest", plan_job,
+                    (self.planner, self.goal, obj, np.asarray(meas.robot_pose, dtype=float),
+                     face),
+                    partial(self._push_replanned, planned))
+
+    def _push_replanned(self, planned: PushAction, plan: TaskPlan | PlanningError,
+                        meas: Measurement, cmd: tuple[float, float]) -> bool:
+        """Adopt the rest re-planned at a contact (or continue the planned push)."""
+        if isinstance(plan, PlanningError):
+            self._log(meas.t, "fallback", f"push {self._n_push}: no re-plan ({plan}); "
                       "continuing the planned push from the measured pose under feedback")
-            return replace(planned, start=(float(obj[0]), float(obj[1]), float(obj[2])))
+            obj = np.asarray(meas.object_pose, dtype=float)
+            self._begin_push(replace(planned, start=(float(obj[0]), float(obj[1]),
+                                                     float(obj[2]))), meas, cmd)
+            return False
         self._log(meas.t, "replan", f"push {self._n_push}: the rest re-planned, "
                   f"{len(plan.pushes)} push(es) on {', '.join(plan.faces)}")
         self._current = plan
         self._j = 0
         if plan.repositionings[0] is None:
-            return plan.pushes[0]
+            self._begin_push(plan.pushes[0], meas, cmd)
+            return False
         self._n_push -= 1
-        self._reposition_for(0, meas, self._ctrl.command)
-        return None
+        self._reposition_for(0, meas, cmd)
+        return False
 
     def _recover(self, meas: Measurement, cmd: tuple[float, float], gap: float) -> None:
         """The package left the bumper: stop, re-approach the same face, continue."""
