@@ -222,3 +222,41 @@ def test_remapped_topics_in_real_time(ros, tmp_path):
     assert len(plans) >= 25 and {len(m.poses) for _, m in plans} == {21}
     assert s["final_robot_pose"][0] - (-0.4) > 0.1  # the robot was driven through ROS
     assert math.isfinite(s["final_position_error_m"])
+
+
+GOAL = """
+name = "ros-goal"
+plant = "quasistatic"
+duration = {duration}
+[task]
+start = [0.0, 0.0, 0.0]
+goal = [1.2, 0.4, 0.0]
+[workspace]
+bounds = [-1.0, -1.5, 3.0, 1.5]
+"""
+
+
+def test_replans_do_not_stop_the_cmd_vel_stream(ros, tmp_path):
+    """A two-push goal task in real time: the end of the first push re-plans (the manoeuvre
+    to the next face is searched against the room, on the task's planning thread); the
+    largest wall-time gap between two /RosAria/cmd_vel messages stays ≤ 2 Ts."""
+    core, obs = ros
+    obs.clear()
+    rospy.set_param("/use_sim_time", False)
+    scen = tmp_path / "goal.toml"
+    scen.write_text(GOAL.format(duration=45.0))
+    Ts = pushmpc.load_scenario(scen).controller.Ts
+    sim = core.start("sim", str(scen), "--out", str(tmp_path / "sim"), out=tmp_path / "sim.txt")
+    time.sleep(1.0)
+    ctl = core.start("run", str(scen), "--out", str(tmp_path / "ctl"), out=tmp_path / "ctl.txt")
+    assert wait(ctl, 120, "controller") == 0, (tmp_path / "ctl.txt").read_text()
+    assert wait(sim, 60, "simulator") == 0, (tmp_path / "sim.txt").read_text()
+    c = json.loads((tmp_path / "ctl" / "summary.json").read_text())
+    assert c["pushes"] == 2 and c["final_position_error_m"] <= 0.02
+    assert c["planning_jobs"] >= 1
+    arrivals = np.array([t for t, _ in obs.got["/RosAria/cmd_vel"]])
+    gaps = np.diff(arrivals)
+    print(f"cmd_vel: {arrivals.size} messages, largest gap {gaps.max() * 1e3:.1f} ms, "
+          f"p99 {np.percentile(gaps, 99) * 1e3:.1f} ms; node's own: {c['ros']['max_cmd_gap_s']}")
+    assert gaps.max() <= 2 * Ts
+    assert c["ros"]["max_cmd_gap_s"] <= 2 * Ts

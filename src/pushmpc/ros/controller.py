@@ -26,6 +26,11 @@ velocity state is reset to the measured velocity when fresh poses return), on an
 SIGINT/SIGTERM, on ROS shutdown and at the end. The node ends when the task is done (goal
 task) or ``duration`` has passed (path task), and writes ``summary.json`` (its own view: the
 measured poses), the log and, with ``mcap``, ``run.mcap``.
+
+Re-planning. A goal task runs with ``ManipulationSettings(planning="thread")``: a re-plan runs
+on the task's planning thread while the loop goes on publishing the task's hold (a bounded
+deceleration to rest) every period, so no re-plan delays a ``cmd_vel`` (``summary.json``'s
+``ros.max_cmd_gap_s`` is the largest wall-time gap between two published commands).
 """
 
 from __future__ import annotations
@@ -120,13 +125,16 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
     from std_msgs.msg import String
 
     from pushmpc.io_mcap import predicted_poses
-    from pushmpc.simulation import RunLogger, make_policy
+    from pushmpc.simulation import RunLogger, make_policy, make_task
+    from pushmpc.task.executive import ManipulationSettings, ManipulationTask
 
     opt = options or ControllerOptions()
     Ts = sc.controller.Ts
     lead = Ts / 4 if opt.lead is None else opt.lead
     max_wait = Ts / 2 if opt.max_wait is None else opt.max_wait
-    policy = make_policy(sc)
+    # a goal task re-plans off the loop (see the module docstring)
+    policy = (make_task(sc, settings=ManipulationSettings(planning="thread"))
+              if sc.task.goal is not None else make_policy(sc))
     _warm_up(sc)
     goal_task = sc.task.goal is not None
     if goal_task:
@@ -161,6 +169,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
     logger = RunLogger(sc.robot, sc.object)
     plans: list[tuple[float, NDArray[np.float64]]] = []
     latency: list[float] = []
+    sent: list[float] = []
     stale_ticks = waited_ticks = 0
     ref_id: int | None = None
     error: BaseException | None = None
@@ -221,6 +230,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
             step: ControlStep = policy.step(meas)
             last = step.done or k == n - 1
             cmd_pub.publish(rm.twist(0.0, 0.0) if last else rm.twist(*step.command))
+            sent.append(time.perf_counter())
             latency.append(time.perf_counter() - o_wall)
             logger.record(meas, step)
             final_meas = meas
@@ -251,10 +261,15 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
     finally:
         signal.signal(signal.SIGTERM, old_term)
         stop()
+        if isinstance(policy, ManipulationTask):
+            policy.close()
         time.sleep(0.05)  # let the zero Twist go out before the connections close
     summary = _write(sc, out, logger, plans, latency, final_meas, policy,
                      {"ticks": len(logger) + stale_ticks, "stale_ticks": stale_ticks,
                       "ticks_without_fresh_poses": waited_ticks,
+                      "max_cmd_gap_s": float(np.diff(sent).max()) if len(sent) > 1 else None,
+                      "p99_cmd_gap_s": (float(np.percentile(np.diff(sent), 99))
+                                        if len(sent) > 1 else None),
                       "use_sim_time": bool(rospy.get_param("/use_sim_time", False)),
                       "node": rospy.get_name(),
                       "topics": {"cmd_vel": cmd_pub.resolved_name,
