@@ -254,7 +254,9 @@ def test_replans_do_not_stop_the_cmd_vel_stream(ros, tmp_path):
     c = json.loads((tmp_path / "ctl" / "summary.json").read_text())
     assert c["pushes"] == 2 and c["final_position_error_m"] <= 0.02
     assert c["planning_jobs"] >= 1
-    arrivals = np.array([t for t, _ in obs.got["/RosAria/cmd_vel"]])
+    # the loop's messages, one per tick (the stops sent at shutdown come after them)
+    arrivals = np.array([t for t, _ in obs.got["/RosAria/cmd_vel"]][:c["ros"]["ticks"]])
+    assert arrivals.size == c["ros"]["ticks"] > 200
     gaps = np.diff(arrivals)
     print(f"cmd_vel: {arrivals.size} messages, largest gap {gaps.max() * 1e3:.1f} ms, "
           f"p99 {np.percentile(gaps, 99) * 1e3:.1f} ms; node's own: {c['ros']['max_cmd_gap_s']}")
