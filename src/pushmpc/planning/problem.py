@@ -53,6 +53,9 @@ from pushmpc.planning.sweeps import (
 )
 from pushmpc.planning.workspace import Workspace
 
+#: Wall-clock limit of a repositioning path search asked for without a deadline [s].
+_PATH_TIME_LIMIT = 2.0
+
 __all__ = ["PLAN_MODES", "PushProblem", "SearchSettings", "TaskPlan", "object_path_length",
            "push_length"]
 
@@ -302,6 +305,8 @@ class PushProblem:
         w = ws or self.workspace
         if not w.bounded and not w.obstacles:
             return None
+        if deadline is None:
+            deadline = time.perf_counter() + _PATH_TIME_LIMIT
         return plan_robot_path(robot_pose, object_pose, self.size, face, self.robot, w,
                                self.reposition, t0=t0, deadline=deadline)
 
