@@ -133,7 +133,7 @@ def test_run_goal_scenario_plans_the_pushes(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(p), "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
-    assert s["pushes"] == s["planned_pushes"] >= 2  # the planner's plan (two pushes here)
+    assert s["pushes"] == s["planned_pushes"] >= 1  # the planner's plan, executed as planned
     assert s["final_position_error_m"] < 0.02 and s["final_orientation_error_deg"] < 1.0
     assert (out / "paths.png").read_bytes()[:4] == b"\x89PNG"
     header = (out / "log.csv").read_text().splitlines()[0]

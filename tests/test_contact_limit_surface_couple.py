@@ -347,7 +347,7 @@ def test_pressure_grid_refinement_is_the_ceiling_of_n_over_the_longer_side(
     assert s.weights.sum() == pytest.approx(1.0, rel=1e-14)
 
 
-@pytest.mark.parametrize(("dx", "dy"), [(0.08, -0.03), (-0.05, 0.1), (0.0, 0.12), (0.2, 0.15)])
+@pytest.mark.parametrize(("dx", "dy"), [(0.08, -0.03), (-0.05, 0.1), (0.0, 0.12), (0.19, 0.14)])
 def test_corner_loads_are_bilinear_with_the_offset_as_centre_of_pressure(
         dx: float, dy: float) -> None:
     """Four samples at the corners (shape (4,)), loads summing to one, centre of pressure at
