@@ -180,7 +180,9 @@ def run_task(args: tuple[BenchTask, str, bool]) -> dict[str, Any]:
                executed_pushes=sm["pushes"], duration_s=sm["duration_s"],
                replans=sm["replans"], fallbacks=sm["replan_fallbacks"],
                recoveries=sm["recoveries"], corrections=sm["corrections"],
-               wall_s=res.wall_time_s, clearance=executed_collision(sc, res.log))
+               wall_s=res.wall_time_s, clearance=executed_collision(sc, res.log),
+               failed_events=[f"t={e['t']:.1f} s {e['kind']}: {e['detail']}"
+                              for e in sm.get("events", []) if "fail" in e["kind"]])
     return out
 
 
@@ -305,7 +307,8 @@ def save_failures(folder: str, rows: list[dict[str, Any]],
         why = (r.get("reason") or (r.get("traceback") or "").strip().splitlines()[-1:] or [""])
         why = why if isinstance(why, str) else why[0]
         notes = [f"bench_planner --set {t.set} --seed {seed}: task {t.idx} on {r['plant']}",
-                 f"class: {r['class']}", f"reason: {why}"]
+                 f"class: {r['class']}"] + ([f"reason: {why}"] if why else [])
+        notes += [f"event: {e}" for e in r.get("failed_events", [])]
         if r.get("executed"):
             notes.append(f"final error {1e3 * r['final_position_error_m']:.1f} mm, "
                          f"{r['final_orientation_error_deg']:.2f} deg; min clearance "
