@@ -56,7 +56,15 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 import shapely  # noqa: E402
 
-from planner_tasks import SETS, BenchTask, make_set, open_task, scenario_dict, to_toml  # noqa: E402
+from planner_tasks import (  # noqa: E402
+    SETS,
+    BenchTask,
+    make_set,
+    open_task,
+    scenario_dict,
+    straight_push_room,
+    to_toml,
+)
 from pushmpc.experiments.bench import machine_info  # noqa: E402
 from pushmpc.experiments.manipulation import PAPER_GOAL, PAPER_ROOM, PAPER_START  # noqa: E402
 from pushmpc.interfaces import TaskFailed  # noqa: E402
@@ -152,7 +160,9 @@ def run_task(args: tuple[BenchTask, str, bool]) -> dict[str, Any]:
         finally:
             out["planning_time_s"] = time.perf_counter() - t0
     except TaskFailed as exc:
-        out.update(planned=False, reason=str(exc))
+        out.update(planned=False, reason=str(exc),
+                   start_straight_m=straight_push_room(t, "start"),
+                   goal_straight_m=straight_push_room(t, "goal"))
         return out
     except Exception:  # a traceback is a benchmark failure
         out.update(planned=False, traceback=traceback.format_exc())

@@ -126,6 +126,33 @@ def check_task(t: BenchTask) -> str | None:
     return None
 
 
+def straight_push_room(t: BenchTask, which: str,
+                       lengths: tuple[float, ...] = (0.05, 0.1, 0.2, 0.3, 0.5)) -> float:
+    """Longest of ``lengths`` [m] of a straight face-centred push that fits the room (package and
+    robot swept rectangles ≥ the clearance from walls and obstacles; shapely only) out of the
+    start (``which="start"``) or into the goal (``"goal"``), on any face; 0 if none. A
+    diagnostic for "no push fits": not a proof either way (arcs, other pushes)."""
+    ws, size = t.workspace, tuple(t.obj["size"])
+    obs = [shapely.Polygon(o) for o in ws.obstacles]
+    pose = t.start if which == "start" else t.goal
+    best = 0.0
+    for f in FACES:
+        phi = pose[2] + FACES[f]
+        u = np.array([math.cos(phi), math.sin(phi)])
+        for L in lengths:
+            if L <= best:
+                continue
+            a = pose if which == "start" else np.r_[pose[:2] - L * u, pose[2]]
+            b = np.r_[a[:2] + L * u, a[2]]
+            ok = all(_fits(shapely.convex_hull(shapely.union(A, B)), ws, obs)
+                     for A, B in ((footprint(a, size), footprint(b, size)),
+                                  (robot_at_face(a, size, f), robot_at_face(b, size, f))))
+            if not ok:
+                break
+            best = L
+    return best
+
+
 def half_extent(theta: float, size: tuple[float, float]) -> tuple[float, float]:
     c, s = abs(math.cos(theta)), abs(math.sin(theta))
     return 0.5 * (c * size[0] + s * size[1]), 0.5 * (s * size[0] + c * size[1])
@@ -159,21 +186,21 @@ def near_wall_pose(rng: np.random.Generator, bounds: tuple[float, ...],
 
 
 def box_obstacle(rng: np.random.Generator, bounds: tuple[float, ...],
-                 sides: tuple[float, float]) -> shapely.Polygon:
+                 sides: tuple[float, float], centre: np.ndarray | None = None) -> shapely.Polygon:
     w, h = rng.uniform(*sides, 2)
-    c = rng.uniform(bounds[:2], bounds[2:])
+    c = rng.uniform(bounds[:2], bounds[2:]) if centre is None else centre
     return shapely.Polygon(rect_corners(np.r_[c, rng.uniform(0.0, math.pi)][None],
                                         box_local((w, h)))[0])
 
 
 def wall_piece(rng: np.random.Generator, bounds: tuple[float, ...],
-               attached: bool) -> shapely.Polygon:
+               attached: bool, centre: np.ndarray | None = None) -> shapely.Polygon:
     """A thin wall piece 0.05–0.1 m thick, 0.6–1.8 m long; ``attached``: from a room wall into the
     room at up to 60° from its normal (clipped to the room, so it touches the wall)."""
     t, L = rng.uniform(0.05, 0.1), rng.uniform(0.6, 1.8)
     x0, y0, x1, y1 = bounds
     if not attached:
-        c = rng.uniform(bounds[:2], bounds[2:])
+        c = rng.uniform(bounds[:2], bounds[2:]) if centre is None else centre
         return shapely.Polygon(rect_corners(np.r_[c, rng.uniform(0.0, math.pi)][None],
                                             box_local((L, t)))[0])
     wall = int(rng.integers(4))
@@ -197,18 +224,28 @@ def _as_tuple(P: shapely.Polygon) -> tuple[tuple[float, float], ...]:
 
 def place_obstacles(rng: np.random.Generator, bounds: tuple[float, ...], n: int,
                     keep_free: Any, free_gap: float, gap: float, wall_share: float,
-                    box_sides: tuple[float, float], tries: int = 400) -> list[shapely.Polygon]:
+                    box_sides: tuple[float, float], tries: int = 400,
+                    hug: float = 0.0) -> list[shapely.Polygon]:
     """Up to ``n`` obstacles inside the room, ``free_gap`` from ``keep_free`` and ``gap`` from
-    each other; ``wall_share`` of them thin wall pieces (half of those attached to a wall)."""
+    each other; ``wall_share`` of them thin wall pieces (half of those attached to a wall);
+    a share ``hug`` of the others centred on the outline of ``keep_free`` grown by
+    ``free_gap`` + 0.1–0.45 m (obstacles close beside the region kept free)."""
     room = shapely.box(*bounds)
     obs: list[shapely.Polygon] = []
     for _ in range(tries):
         if len(obs) == n:
             break
+        centre = None
+        if hug and rng.random() < hug:
+            grown = keep_free.buffer(free_gap + rng.uniform(0.1, 0.45))
+            line = max(getattr(grown, "geoms", [grown]), key=lambda g: g.area).exterior
+            pt = line.interpolate(rng.uniform(0.0, 1.0), normalized=True)
+            centre = np.array([pt.x, pt.y])
         if rng.random() < wall_share:
-            P = wall_piece(rng, bounds, attached=bool(rng.random() < 0.5))
+            attached = centre is None and bool(rng.random() < 0.5)
+            P = wall_piece(rng, bounds, attached=attached, centre=centre)
         else:
-            P = box_obstacle(rng, bounds, box_sides)
+            P = box_obstacle(rng, bounds, box_sides, centre)
         if not isinstance(P, shapely.Polygon) or P.is_empty or P.area < 1e-3 \
                 or not P.is_valid or not room.covers(P):
             continue
@@ -382,7 +419,7 @@ def feasible_task(rng: np.random.Generator, idx: int) -> BenchTask:
         g = np.array([pose[0], pose[1], math.remainder(pose[2], 2 * math.pi)])
         keep = shapely.union_all(region)
         obs = place_obstacles(rng, bounds, int(rng.integers(3, 8)), keep, 0.15, 0.3, 0.45,
-                              (0.2, 0.8))
+                              (0.2, 0.8), hug=0.7)
         if len(obs) < 3:
             continue
         ws = Workspace(bounds=bounds, obstacles=tuple(_as_tuple(o) for o in obs),
