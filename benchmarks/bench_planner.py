@@ -319,6 +319,10 @@ def save_failures(folder: str, rows: list[dict[str, Any]],
         notes = [f"bench_planner --set {t.set} --seed {seed}: task {t.idx} on {r['plant']}",
                  f"class: {r['class']}"] + ([f"reason: {why}"] if why else [])
         notes += [f"event: {e}" for e in r.get("failed_events", [])]
+        if "start_straight_m" in r:
+            notes.append(f"longest straight push that fits (shapely, 0.05-0.5 m): out of the "
+                         f"start {r['start_straight_m']} m, into the goal "
+                         f"{r['goal_straight_m']} m")
         if r.get("executed"):
             notes.append(f"final error {1e3 * r['final_position_error_m']:.1f} mm, "
                          f"{r['final_orientation_error_deg']:.2f} deg; min clearance "
