@@ -196,6 +196,18 @@ def run_task(args: tuple[BenchTask, str, bool]) -> dict[str, Any]:
     return out
 
 
+def warm_up() -> None:
+    """Pool initialiser: one small plan, so that no task's planning time includes the
+    process's one-time costs (imports, compiled kernels, caches): measured ≈ 1.8 s on the
+    first task of a worker before this existed."""
+    t = BenchTask("warm-up", -2, np.array([1.0, 1.0, 0.0]), np.array([2.5, 1.5, 0.5]),
+                  Workspace(bounds=(0.0, 0.0, 4.0, 4.0)))
+    try:
+        make_planner(scenario_from_dict(scenario_dict(t, "quasistatic"))).plan(t.start, t.goal)
+    except TaskFailed:  # pragma: no cover - the warm-up only has to run the code
+        pass
+
+
 def classify(r: dict[str, Any]) -> str:
     """The task's class (module docstring); an ``internal planner error`` counts as a
     traceback."""
@@ -380,7 +392,7 @@ def main(argv: list[str] | None = None) -> int:
             jobs += [(t, plant, True) for plant in ("quasistatic", "mujoco")]
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    with mp.get_context("fork").Pool(a.workers) as pool:
+    with mp.get_context("fork").Pool(a.workers, initializer=warm_up) as pool:
         for k, row in enumerate(pool.imap_unordered(run_task, jobs), 1):
             row["class"] = classify(row)
             rows.append(row)
