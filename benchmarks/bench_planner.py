@@ -76,7 +76,7 @@ from pushmpc.planning.planner import object_path_length  # noqa: E402
 from pushmpc.planning.sweeps import box_local, rect_corners  # noqa: E402
 from pushmpc.scenario import Scenario, scenario_from_dict  # noqa: E402
 from pushmpc.simulation import simulate  # noqa: E402
-from pushmpc.task import ManipulationSettings, ManipulationTask  # noqa: E402
+from pushmpc.task import ManipulationSettings  # noqa: E402
 
 OK_CLASSES = ("planned ok", "executed ok")
 
