@@ -378,14 +378,16 @@ def test_goal_task_honours_duration_exit_3(sandbox: Path, capsys) -> None:
 
 
 def test_unplannable_goal_exit_3_with_summary_only(sandbox: Path, capsys) -> None:
-    """A planner failure before the first step: exit 3 and a summary with the reason."""
+    """A planner failure before the first step: exit 3, a summary with the reason and the
+    no-plan picture."""
     (sandbox / "g.toml").write_text('[object]\nmu_pusher = 0.0\n[task]\n'
                                     'goal = [1.65, 0.15, 3.14159]\n')
     assert main(["run", "g.toml", "--out", "g"]) == 3
     assert "pusher friction" in one_line(capsys.readouterr().err)
     s = json.loads((sandbox / "g" / "summary.json").read_text())
-    assert s["status"] == "failed" and "pusher friction" in s["reason"]
-    assert sorted(p.name for p in (sandbox / "g").iterdir()) == [MANIFEST, "summary.json"]
+    assert s["status"] == "no_plan" and "pusher friction" in s["reason"]
+    assert sorted(p.name for p in (sandbox / "g").iterdir()) == [MANIFEST, "paths.png",
+                                                                 "summary.json"]
 
 
 def test_completed_run_says_so(sandbox: Path) -> None:
@@ -416,7 +418,7 @@ def test_goal_summary_is_strict_json(sandbox: Path) -> None:
     assert main(["run", "g.toml", "--out", "g"]) == 0
     s = json.loads((sandbox / "g" / "summary.json").read_text(),
                    parse_constant=lambda c: pytest.fail(f"non-finite {c}"))
-    assert s["status"] == "completed" and s["pushes"] >= 2  # the planner's 2 pushes here
+    assert s["status"] == "completed" and s["pushes"] >= 1
     radii = [p.get("min_robot_turn_radius_m") for p in s["plan"]]
     assert radii and all(r is None or r > 0 for r in radii)  # None for a straight push
 

@@ -194,11 +194,13 @@ def test_unreachable_goal_raises_a_planning_error() -> None:
     assert "\n" not in str(info.value) and info.value.kind == "impossible"
     assert "workspace.obstacles[0]" in info.value.blockers
     # pinned against the top wall, heading −30°: the robot fits only behind the front face,
-    # whose pushes run into the wall
+    # whose pushes run into the wall within a few centimetres: every push sequence is explored
     pinned = Workspace(bounds=(0.0, 0.0, 5.0, 5.0))
-    with pytest.raises(PlanningError, match="no push on any face fits the room from the start"):
+    with pytest.raises(PlanningError, match=r"every sequence of up to planner.max_pushes = 3") \
+            as info:
         planner(pinned, settings=SearchSettings(max_pushes=3)).plan((1.41, 4.63, -0.52),
                                                                     (1.93, 3.06, 1.03))
+    assert info.value.kind == "exhausted" and len(info.value.tried) > 0
 
 
 def test_replan_after_a_perturbed_push_reaches_the_goal() -> None:

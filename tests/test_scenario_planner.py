@@ -43,11 +43,11 @@ def test_every_param_field_is_settable() -> None:
     ({"improve": 1}, "planner.improve: expected true or false, got 1"),
     ({"delta": 0.5}, "planner.delta: 0.5 is out of range, allowed [0.001, 0.05]"),
     ({"budget": 3}, "planner.budget: unknown key; allowed: delta, improve, max_expansions, "
-                    "max_pushes, mode, refine, region_margin, time_budget_s, turn_margin, "
-                    "weight"),
+                    "max_pushes, mode, refine, region_margin, repositioning_time_s, "
+                    "time_budget_s, turn_margin, weight"),
     ({"spacing": 0.1}, "planner.spacing: unknown key; allowed: delta, improve, "
                        "max_expansions, max_pushes, mode, refine, region_margin, "
-                       "time_budget_s, turn_margin, weight"),
+                       "repositioning_time_s, time_budget_s, turn_margin, weight"),
     (3, "planner: expected a table, got 3"),
 ])
 def test_bad_values_are_one_line_naming_the_key(planner: object, message: str) -> None:

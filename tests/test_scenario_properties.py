@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 
 from pushmpc.control.settings import MPCSettings
 from pushmpc.model.params import ObjectParams, RobotParams, Segment
+from pushmpc.planning import SearchSettings
 from pushmpc.plants.settings import MujocoSettings
 from pushmpc.scenario import (
     MAX_CONTROL_STEPS,
@@ -49,7 +50,8 @@ long_run = [pytest.mark.hypothesis_long,
 
 SECTIONS: dict[str, type] = {"robot": RobotParams, "object": ObjectParams, "task": TaskSpec,
                              "controller": MPCSettings, "mujoco": MujocoSettings,
-                             "sensing": SensingSettings, "faults": FaultSettings}
+                             "sensing": SensingSettings, "faults": FaultSettings,
+                             "planner": SearchSettings}
 #: Fields with a structure of their own (tables of tables, lists of tables, grids), covered by
 #: their own tests (tests/test_uncertainty.py, tests/test_support_model.py), not generated here.
 STRUCTURED = {"true_object", "disturbances", "pressure_grid", "workspace"}
@@ -167,8 +169,8 @@ def perturbed(draw: st.DrawFn) -> dict[str, Any]:
                            unique_by=lambda f: f.dotted))
     doc = base
     for f in fields:
-        if f.dotted == "task.goal" and "segments" in base["task"]:
-            continue
+        if (f.dotted == "task.goal" or f.path[0] == "planner") and "segments" in base["task"]:
+            continue  # a path task refuses [planner] (tests/test_scenario_planner.py)
         doc = _set(doc, f.path, draw(value_for(f)))
     if draw(st.booleans()):  # an unknown key somewhere, sometimes
         where = draw(st.sampled_from([[], ["robot"], ["object"], ["controller"]]))
@@ -296,7 +298,7 @@ def _document_body(doc: dict[str, Any]) -> None:
 def _single_field_body(data: st.DataObject) -> None:
     """One field out of its declared range / non-finite / wrong type → an error naming it."""
     f = data.draw(st.sampled_from([g for g in SCHEMA if g.kind in ("float", "int", "tuple")]))
-    base = GOAL if f.dotted == "task.goal" else LINE
+    base = GOAL if f.dotted == "task.goal" or f.path[0] == "planner" else LINE
     lo, hi = f.meta.get("lo"), f.meta.get("hi")
     bad = [math.nan, math.inf, -math.inf, "1.0", True]
     if lo is not None:
@@ -322,8 +324,9 @@ def _single_field_body(data: st.DataObject) -> None:
 def _valid_roundtrip_body(data: st.DataObject, tmp: Path) -> None:
     """Values drawn inside the declared ranges: valid (or a cross-field error), and the file
     written from the Scenario loads back to the same Scenario."""
-    doc = LINE
+    doc = data.draw(st.sampled_from([LINE, GOAL]))
     for f in data.draw(st.lists(st.sampled_from([g for g in SCHEMA if g.kind == "float"
+                                                 and (g.path[0] != "planner" or doc is GOAL)
                                                  and g.meta.get("lo") is not None
                                                  and g.meta.get("hi") is not None]),
                                 max_size=4)):
