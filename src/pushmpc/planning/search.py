@@ -52,8 +52,10 @@ __all__ = ["SearchOutcome", "best_first", "search_region"]
 _CELL = 0.1
 _HEADING_BINS = 32
 _BATCH = 8
-_PRE_PER_FACE = 40
-_PRE_RADIUS = 2.5
+_PRE_PER_FACE = 50
+_PRE_CHECKS = 150
+_PRE_RADIUS = 3.0
+_CONNECT = 6
 FACE_LIST = tuple(FACES)
 
 
@@ -138,29 +140,36 @@ class _Search:
         self._roots(robot_pose, current_face)
 
     # ------------------------------------------------------------------ bookkeeping
-    def fitting_words(self, poses: NDArray[np.float64],
-                      face: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Dubins lengths (m, 6) from ``poses`` to the goal on ``face``, ``inf`` where the
-        word's swept bounding box leaves the walls (exact, :mod:`~pushmpc.planning.extent`),
-        and the words' pieces (m, 6, 3)."""
+    def fitting_words(self, poses: NDArray[np.float64], face: str,
+                      targets: NDArray[np.float64] | None = None
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Dubins lengths (m, 6) from ``poses`` (m, 3) to the goal on ``face`` — or, with
+        ``targets`` (k, 3), (m, k, 6) to each target — ``inf`` where the word's swept
+        bounding box leaves the walls (exact, :mod:`~pushmpc.planning.extent`), and the
+        words' pieces (…, 6, 3)."""
         kin = self.pl.faces[face]
-        lengths, pieces = kin.lengths(poses, self.g)
+        if targets is None:
+            lengths, pieces = kin.lengths(poses, self.g)
+            q0 = kin.robot_poses(poses)[:, None, :]
+        else:
+            lengths, pieces = kin.lengths(poses[:, None, :], targets[None, :, :])
+            q0 = kin.robot_poses(poses)[:, None, None, :]
         if self.ws.bounds is not None:
-            q0 = kin.robot_poses(poses)
             words = np.broadcast_to(np.arange(6), lengths.shape)
-            box = swept_bbox(q0[:, None, :], words, pieces, kin.radius, self.vertices[face])
+            box = swept_bbox(q0, words, pieces, kin.radius, self.vertices[face])
             lengths = np.where(inside_walls(box, self.ws), lengths, np.inf)
         return lengths, pieces
 
     def _pre_goal(self) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                  NDArray[np.int64]]:
-        """Poses of a coarse lattice over the region (0.25 m, 16 headings) from which a
-        Dubins push on a face reaches the goal inside the walls, with that push's time and the
-        face's index: the second level of :meth:`estimate` (within 2.5 m of the goal, the
-        cheapest 40 per face)."""
+        """Pre-goal poses: poses of a lattice around the goal (0.2 m, 16 headings, within
+        3 m) from which a Dubins push on a face reaches the goal clear of walls and obstacles
+        (the cheapest verified ones, at most 50 a face), with that push's time and the face's
+        index. They guide the search (:meth:`_two_level`) and are the targets of its
+        two-push completions (:meth:`connect`)."""
         pl = self.pl
         x0, y0, x1, y1 = self.region
-        h = 0.25
+        h = 0.2
         xs = np.arange(x0 + 0.5 * h, x1, h)
         ys = np.arange(y0 + 0.5 * h, y1, h)
         th = np.linspace(-math.pi, math.pi, 16, endpoint=False)
@@ -173,15 +182,31 @@ class _Search:
             ok = pl.robot_clear(P, f, self.ws)
             if not ok.any():
                 continue
-            L = self.fitting_words(P[ok], f)[0].min(axis=1)
-            keep = np.flatnonzero(np.isfinite(L))
-            keep = keep[np.argsort(L[keep])[:_PRE_PER_FACE]]
-            poses.append(P[ok][keep])
-            costs.append(L[keep] / pl.speed)
-            faces.append(np.full(keep.size, fi))
+            Q = P[ok]
+            lengths, pieces = self.fitting_words(Q, f)
+            w = np.argmin(lengths, axis=1)
+            L = lengths[np.arange(Q.shape[0]), w]
+            order = [k for k in np.argsort(L) if math.isfinite(L[k])]
+            kept = 0
+            for k in order[:_PRE_CHECKS]:
+                action = pl.faces[f].action(Q[k], int(w[k]), pieces[k, w[k]])
+                if not self._sweep_ok(action):
+                    continue
+                poses.append(Q[k])
+                costs.append(L[k] / pl.speed)
+                faces.append(fi)
+                kept += 1
+                if kept >= _PRE_PER_FACE:
+                    break
         if not poses:
             return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
-        return np.concatenate(poses), np.concatenate(costs), np.concatenate(faces)
+        return np.array(poses), np.array(costs), np.array(faces, dtype=np.int64)
+
+    def _sweep_ok(self, action: PushAction) -> bool:
+        """The push's swept footprints keep the room's clearance (fast test, :mod:`room`)."""
+        rc, bc = push_footprints(action, self.pl.robot, self.pl.size,
+                                 2.0 * self.pl.settings.delta)
+        return self.room.sweep_clear(rc) and self.room.sweep_clear(bc)
 
     def estimate(self, poses: NDArray[np.float64], faces: list[str | None],
                  in_push: NDArray[np.bool_]) -> tuple[NDArray[np.float64],
@@ -348,6 +373,11 @@ class _Search:
                 if len(self.nodes) > before:
                     self._shot(len(self.nodes) - 1, child, L[ns + j], W[ns + j],
                                pieces[ns + j])
+        if self.pre_poses.shape[0]:
+            for b, i in enumerate(batch):
+                n = self.nodes[i]
+                if n.face is not None and (n.in_push or n.pushes < pl.settings.max_pushes - 1):
+                    moves[b] += self.connect(i, n)
         cands: list[_Node] = []
         for b, i in enumerate(batch):
             n = self.nodes[i]
@@ -363,6 +393,38 @@ class _Search:
                 self.add(c)
         return moves
 
+    def connect(self, i: int, n: _Node) -> int:
+        """Two-push completions: lazy nodes at the pre-goal poses of the other faces that a
+        Dubins push on the node's face reaches inside the walls, the cheapest few by the time
+        of the whole completion (the push, the switch, the pre-goal push)."""
+        assert n.face is not None
+        fi = FACE_LIST.index(n.face)
+        other = np.flatnonzero(self.pre_face != fi)
+        if other.size == 0:
+            return 0
+        q = self.pre_poses[other]
+        lengths, pieces = self.fitting_words(n.pose[None], n.face, q)
+        lengths, pieces = lengths[0], pieces[0]
+        w = np.argmin(lengths, axis=1)
+        L = lengths[np.arange(other.size), w]
+        extra, count = self._start_cost(n)
+        total = L / self.pl.speed + self.switch_matrix[fi][self.pre_face[other]] + \
+            self.pl.push_overhead + self.pre_cost[other]
+        found = 0
+        total = np.where(L > 1e-6, total, np.inf)
+        for k in np.argsort(total)[:_CONNECT]:
+            if not math.isfinite(total[k]):
+                break
+            j = other[k]
+            node = _Node(self.pre_poses[j].copy(), n.face, n.g + L[k] / self.pl.speed + extra,
+                         True, count, i, ("connect", (int(w[k]), pieces[k, w[k]])),
+                         verified=False,
+                         est=float(self.switch_matrix[fi][self.pre_face[j]] +
+                                   self.pl.push_overhead + self.pre_cost[j]))
+            self.add(node)
+            found += 1
+        return found
+
     def _shot(self, i: int, n: _Node, length: float, word: int,
               pieces: NDArray[np.float64]) -> int:
         """A goal node for the shortest fitting Dubins push to the goal from node ``i`` on its
@@ -377,20 +439,21 @@ class _Search:
         return 1
 
     def verify_shot(self, i: int) -> bool:
-        """Build and sweep-check the Dubins push of goal node ``i``."""
+        """Build and sweep-check the Dubins push of goal or completion node ``i``."""
         n = self.nodes[i]
         parent = self.nodes[n.parent]
         assert n.face is not None
         w, pieces = n.edge[1]
-        action = self.pl.faces[n.face].action(parent.pose, w, pieces)
-        e = action.end - self.g
+        try:
+            action = self.pl.faces[n.face].action(parent.pose, w, pieces)
+        except PlanningError:  # a zero-length word: the pose is reached without a push
+            return False
+        e = action.end - n.pose
         if math.hypot(e[0], e[1]) > 1e-6 or abs(_wrap(float(e[2]))) > 1e-6:
             return False
-        rc, bc = push_footprints(action, self.pl.robot, self.pl.size,
-                                 2.0 * self.pl.settings.delta)
-        if not (self.room.sweep_clear(rc) and self.room.sweep_clear(bc)):
+        if not self._sweep_ok(action):
             return False
-        n.edge = ("shot", action)
+        n.edge = (n.edge[0], action)
         n.verified = True
         return True
 
@@ -524,8 +587,16 @@ class _Search:
                         done = True
                         break
                     continue
-                if not n.verified and not self.verify_switch(i):
-                    continue
+                if not n.verified:
+                    if n.edge[0] == "connect":
+                        if not self.verify_shot(i):
+                            continue
+                        key = _key(n.pose, n.face, n.in_push)
+                        if n.g >= self.best_g.get(key, math.inf) - 1e-9:
+                            continue
+                        self.best_g[key] = n.g
+                    elif not self.verify_switch(i):
+                        continue
                 if n.g > self.best_g.get(_key(n.pose, n.face, n.in_push), math.inf) + 1e-9:
                     continue
                 batch.append(i)
