@@ -52,8 +52,8 @@ __all__ = ["SearchOutcome", "best_first", "search_region"]
 _CELL = 0.1
 _HEADING_BINS = 32
 _BATCH = 8
-_PRE_PER_FACE = 50
-_PRE_CHECKS = 150
+_PRE_PER_FACE = 30
+_PRE_CHECKS = 40
 _PRE_RADIUS = 3.0
 _CONNECT = 6
 FACE_LIST = tuple(FACES)
@@ -164,7 +164,7 @@ class _Search:
                                  NDArray[np.int64]]:
         """Pre-goal poses: poses of a lattice around the goal (0.2 m, 16 headings, within
         3 m) from which a Dubins push on a face reaches the goal clear of walls and obstacles
-        (the cheapest verified ones, at most 50 a face), with that push's time and the face's
+        (the cheapest verified ones, at most 30 a face), with that push's time and the face's
         index. They guide the search (:meth:`_two_level`) and are the targets of its
         two-push completions (:meth:`connect`)."""
         pl = self.pl
@@ -376,7 +376,8 @@ class _Search:
         if self.pre_poses.shape[0]:
             for b, i in enumerate(batch):
                 n = self.nodes[i]
-                if n.face is not None and (n.in_push or n.pushes < pl.settings.max_pushes - 1):
+                if n.face is not None and not n.in_push and \
+                        n.pushes < pl.settings.max_pushes - 1:
                     moves[b] += self.connect(i, n)
         cands: list[_Node] = []
         for b, i in enumerate(batch):
@@ -394,8 +395,9 @@ class _Search:
         return moves
 
     def connect(self, i: int, n: _Node) -> int:
-        """Two-push completions: lazy nodes at the pre-goal poses of the other faces that a
-        Dubins push on the node's face reaches inside the walls, the cheapest few by the time
+        """Two-push completions from a node where a push starts (the start, after a switch):
+        lazy nodes at the pre-goal poses of the other faces that a Dubins push on the node's
+        face reaches inside the walls, the cheapest few by the time
         of the whole completion (the push, the switch, the pre-goal push)."""
         assert n.face is not None
         fi = FACE_LIST.index(n.face)
