@@ -196,3 +196,30 @@ def test_settings_are_validated() -> None:
         RobotPathSettings(reverse_factor=0.5)
     with pytest.raises(ValueError):
         RobotPathSettings(standoffs=(0.02,))
+
+
+def _rect(x0: float, y0: float, x1: float, y1: float) -> tuple[tuple[float, float], ...]:
+    return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+
+
+def test_dead_end_corridor_is_refused_without_search() -> None:
+    """A 0.7 m corridor with the package in it: the gaps beside the box (0.2 m) are too narrow
+    for the robot's inscribed disc, so with the corridor closed behind the robot the far face
+    cannot be reached — the grid certificate says so with no lattice expansion. Opened, the
+    same face is reached the long way round (out, around the corridor wall, back in)."""
+    obj = np.array([0.0, 0.0, 0.0])
+    side = (_rect(-1.0, 0.35, 1.2, 0.45), _rect(-1.0, -0.45, 1.2, -0.35))
+    start = contact_pose(obj, "rear")
+    closed = Workspace(bounds=BOUNDS, obstacles=(*side, _rect(-1.0, -0.35, -0.9, 0.35)))
+    stats: dict = {}
+    assert plan_robot_path(start, obj, SIZE, "front", ROBOT, closed, stats=stats) is None
+    assert stats["expansions"] == 0
+    opened = Workspace(bounds=BOUNDS, obstacles=side)
+    stats = {}
+    rp = plan_robot_path(start, obj, SIZE, "front", ROBOT, opened, stats=stats)
+    assert rp is not None and stats["expansions"] > 0
+    room, pkg = oracle(rp, opened, obj, 0.03)
+    assert room >= opened.clearance - 1e-6 and pkg >= 0.03 - 1e-6
+    xi, _ = rp.reference.robot(np.linspace(rp.reference.t0, rp.contact_time, 400))
+    assert xi[:, 0].min() < -1.0 - 0.2  # it did leave the corridor
+    assert xi[:, 0].max() > 0.15 + ROBOT.bumper_offset  # and came back in at the far end

@@ -31,9 +31,9 @@ from pushmpc.planning.sweeps import box_local, push_robot_pieces, rect_corners
 __all__ = ["Primitive", "PrimitiveSet", "compose_local"]
 
 #: Straight primitives: robot path lengths [m].
-STRAIGHTS = (0.05, 0.15, 0.35, 0.7, 1.4)
+STRAIGHTS = (0.1, 0.25, 0.5, 1.0, 1.6)
 #: Arc primitives: heading changes [deg] at the face's smallest radius and at twice it.
-ARC_ANGLES = (5.0, 15.0, 30.0, 60.0)
+ARC_ANGLES = (10.0, 22.5, 45.0, 90.0)
 ARC_RADIUS_FACTORS = (1.0, 2.0)
 
 

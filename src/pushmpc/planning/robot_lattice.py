@@ -262,6 +262,15 @@ class GridHeuristic:
         field = np.full((nx, ny), np.inf)
         field[free] = dist[:n]
         self.field = ((field - slack) / speed).tolist()
+        self.free = free.tolist()
+
+    def cut_off(self, x: float, y: float) -> bool:
+        """True when the axle position's cell is free but no 8-connected free path joins it to
+        a pre-approach point: the inscribed disc cannot get there, so neither can the robot."""
+        i, j = int((x - self.x0) // self.cell), int((y - self.y0) // self.cell)
+        if not (0 <= i < self.nx and 0 <= j < self.ny) or not self.free[i][j]:
+            return False
+        return not math.isfinite(self.field[i][j])
 
     def __call__(self, x: float, y: float) -> float | None:
         i, j = int((x - self.x0) // self.cell), int((y - self.y0) // self.cell)

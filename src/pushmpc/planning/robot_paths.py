@@ -293,6 +293,13 @@ class _Planner:
             return None
         st, ps = self.st, self.ps
         seeds = self.seeds()
+        if self.ws.bounded or self.ws.obstacles:
+            # a cheap certificate first: where the robot's inscribed disc cannot reach a
+            # pre-approach point from any seed, no path exists (no search, no deadline spent)
+            self.build_grid()
+            assert self.grid is not None
+            if seeds and all(self.grid.cut_off(*self.pose(*s[:3])[:2]) for _, s, _ in seeds):
+                return None
         gbest: dict[tuple[int, int, int, int], float] = {}
         parent: dict[tuple[int, int, int, int], Any] = {}
         back: dict[tuple[int, int, int, int], float] = {}
