@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= runs/reproduce
 
-.PHONY: reproduce test test-long lint bench mutation mutation-fresh mutation-sweep clean ros-deps ros-test
+.PHONY: reproduce test test-long lint docs bench mutation mutation-fresh mutation-sweep clean ros-deps ros-test
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ $(VENV)/.installed-test: $(VENV)/.installed
 
 $(VENV)/.installed-mutation: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[mutation]'
+	touch $@
+
+$(VENV)/.installed-docs: $(VENV)/.installed
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
 	touch $@
 
 $(VENV)/.installed-bench: $(VENV)/.installed
@@ -43,6 +47,10 @@ lint: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/mypy src/pushmpc
+
+# The documentation site (docs/, mkdocs.yml) into site/; any warning is an error.
+docs: $(VENV)/.installed-docs
+	$(BIN)/mkdocs build --strict --site-dir site
 
 bench: $(VENV)/.installed-bench
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_controller.py
@@ -92,4 +100,4 @@ mutation-sweep: $(VENV)/.installed-mutation
 	MUJOCO_GL=egl $(BIN)/python tests/mutation_scope.py sweep --min-score 85 $(if $(FRESH),--fresh)
 
 clean:
-	rm -rf $(VENV) $(ROS_VENV) runs build *.egg-info src/*.egg-info mutants
+	rm -rf $(VENV) $(ROS_VENV) runs build site *.egg-info src/*.egg-info mutants
