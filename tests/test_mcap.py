@@ -14,7 +14,7 @@ from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
 from pushmpc.cli import main
-from pushmpc.io_mcap import friction_cone_use, predicted_poses
+from pushmpc.io_mcap import DEFAULT_START, friction_cone_use, predicted_poses
 
 SCEN = """
 name = "mcap-test"
@@ -76,16 +76,76 @@ def test_topics_types_and_counts(run):
         "/pushmpc/friction_cone_use": "std_msgs/msg/Float64MultiArray",
         "/pushmpc/tracking_error": "std_msgs/msg/Float64MultiArray",
         "/pushmpc/status": "std_msgs/msg/String",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/scene": "visualization_msgs/msg/MarkerArray",
     }
     assert set(topics) == set(expected)
     for topic, kind in expected.items():
         assert {m[0] for m in topics[topic]} == {kind}
     with_plan = sum(s in ("solved", "fallback-shift") for s in log["status"])
     assert with_plan > 50
+    f = np.stack([col(log, c) for c in ("f1R", "f1L", "f2R", "f2L")], axis=1)
+    loaded = int(((f[:, 0::2] + f[:, 1::2]) > 0).any(axis=1).sum())
+    assert 0 < loaded <= n
     for topic in expected:
-        assert len(topics[topic]) == (with_plan if topic == "/pushmpc/plan" else n), topic
-    stamps = np.array([m[1] for m in topics["/RosAria/pose"]]) * 1e-9
-    np.testing.assert_allclose(stamps, col(log, "t"), atol=1e-9)
+        want = {"/pushmpc/plan": with_plan, "/pushmpc/friction_cone_use": loaded}.get(topic, n)
+        assert len(topics[topic]) == want, topic
+    ns = np.array([m[1] for m in topics["/RosAria/pose"]], dtype=np.int64)
+    assert ns[0] == round(DEFAULT_START * 1e9)  # t = 0 at the documented default
+    np.testing.assert_allclose((ns - ns[0]) * 1e-9, col(log, "t"), atol=1e-9)
+
+
+def _finite_everywhere(msg, where: str = "") -> int:
+    """Count the float values in ``msg`` (a rosbags message), asserting each is finite."""
+    if isinstance(msg, float):
+        assert math.isfinite(msg), where
+        return 1
+    if isinstance(msg, np.ndarray):
+        if msg.dtype.kind == "f":
+            assert np.all(np.isfinite(msg)), where
+            return msg.size
+        return 0
+    if isinstance(msg, list | tuple):
+        return sum(_finite_everywhere(m, where) for m in msg)
+    if hasattr(msg, "__dataclass_fields__"):
+        return sum(_finite_everywhere(getattr(msg, k), f"{where}.{k}")
+                   for k in msg.__dataclass_fields__)
+    return 0
+
+
+def test_no_nan_in_any_message_and_times_after_2000(run):
+    _, topics = run
+    floats = 0
+    for topic, msgs in topics.items():
+        for _, log_time, msg in msgs:
+            assert log_time > 946_684_800 * 10**9, topic  # 2000-01-01T00:00:00Z
+            floats += _finite_everywhere(msg, topic)
+    assert floats > 10_000
+
+
+def test_tf_and_scene(run):
+    log, topics = run
+    tf = [m[2] for m in topics["/tf"]]
+    assert all([(t.header.frame_id, t.child_frame_id) for t in m.transforms]
+               == [("odom", "base_link"), ("odom", "package")] for m in tf)
+    np.testing.assert_allclose([m.transforms[0].transform.translation.x for m in tf],
+                               col(log, "robot_x"), atol=1e-12)
+    np.testing.assert_allclose([yaw(m.transforms[1].transform.rotation) for m in tf],
+                               col(log, "obj_theta"), atol=1e-12)
+    scenes = [{mk.ns: mk for mk in m[2].markers} for m in topics["/scene"]]
+    for s in scenes:
+        assert {"robot", "package", "plan"} <= set(s)
+        assert s["robot"].header.frame_id == "base_link" and s["robot"].frame_locked
+        assert s["package"].header.frame_id == "package"
+        assert s["plan"].header.frame_id == "odom"
+    full = [s for s in scenes if "goal" in s]
+    assert 6 <= len(full) <= 8  # at t = 0, once a second, and at the last step
+    assert {"planned-0", "trail-robot", "trail-package"} <= set(full[-1])
+    trail = full[-1]["trail-robot"].points
+    assert len(trail) == len(log["t"])
+    assert (trail[-1].x, trail[-1].y) == pytest.approx(
+        (col(log, "robot_x")[-1], col(log, "robot_y")[-1]), abs=1e-12)
+    assert scenes[0]["package"].scale.x == pytest.approx(0.3)  # the default package size
 
 
 def test_values_match_log_csv(run):
@@ -126,7 +186,10 @@ def test_values_match_log_csv(run):
 def test_friction_cone_use_is_tangential_over_mu_normal(run):
     """Independent oracle: rebuild each contact force from the cone edges at ±atan(μ)."""
     log, topics = run
-    use = np.array([m[2].data for m in topics["/pushmpc/friction_cone_use"]])
+    by_time = {m[1]: m[2].data for m in topics["/pushmpc/friction_cone_use"]}
+    t0 = topics["/RosAria/pose"][0][1]
+    use = np.array([by_time.get(t0 + round(float(t) * 1e9), [np.nan, np.nan])
+                    for t in log["t"]])
     mu = 0.3
     tm = math.atan(mu)
     right = np.array([math.cos(tm), -math.sin(tm)])
@@ -138,8 +201,10 @@ def test_friction_cone_use_is_tangential_over_mu_normal(run):
             if f[0] > 1e-9:
                 assert use[i, j] == pytest.approx(f[1] / (mu * f[0]), abs=1e-9)
                 checked += 1
-            else:
+            elif math.isnan(use[i, 1 - j]):  # no message: neither point carries force
                 assert math.isnan(use[i, j])
+            else:  # the other point carries force: this one reads the sentinel 0
+                assert use[i, j] == 0.0
     assert checked > 60
     assert np.nanmax(np.abs(use)) > 0.05  # the offset package loads the cone, both signs
     assert np.all(np.abs(use[np.isfinite(use)]) <= 1.0 + 1e-9)
@@ -208,3 +273,48 @@ def test_mcap_needs_no_ros(tmp_path: Path):
     with (tmp_path / "x.mcap").open("rb") as fh:
         times = [m.log_time for _, _, m in make_reader(fh).iter_messages()]
     assert min(times) == 100_000_000_000
+
+
+def test_mcap_has_no_nan_between_pushes(tmp_path: Path):
+    """No force (between pushes): no cone message; a NaN error or force: that message left out
+    (the ones without NaN are still written)."""
+    from pushmpc.io_mcap import write_mcap
+    from pushmpc.simulation import LOG_COLUMNS
+
+    log = {c: np.zeros(3) for c in LOG_COLUMNS}
+    log["t"] = np.array([0.0, 0.1, 0.2])
+    log["status"] = np.array(["solved"] * 3)
+    log["f1R"] = np.array([0.0, 1.0, np.nan])
+    log["e_y"] = np.array([0.0, np.nan, 0.0])
+    counts = write_mcap(log, tmp_path / "x.mcap")
+    assert counts["cone"] == 1 and counts["forces"] == 2 and counts["error"] == 2
+    assert counts["tf"] == 3 and "scene" not in counts  # no scenario: no markers
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    cone = []
+    with (tmp_path / "x.mcap").open("rb") as fh:
+        for schema, channel, message in make_reader(fh).iter_messages():
+            msg = store.deserialize_cdr(message.data, schema.name)
+            _finite_everywhere(msg, schema.name)
+            assert message.log_time >= round(DEFAULT_START * 1e9)
+            if channel.topic == "/pushmpc/friction_cone_use":
+                cone.append((message.log_time, list(msg.data)))
+    # at t = 0.1 only point 1 carries force (all on its right edge): point 2 reads 0
+    assert cone == [(round(DEFAULT_START * 1e9) + 100_000_000, [-1.0, 0.0])]
+
+
+@pytest.mark.parametrize("start", ["2024-05-01T12:00:00Z", "2024-05-01T12:00:00", "now"])
+def test_mcap_start(tmp_path: Path, start: str):
+    import time
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(SCEN.replace("duration = 6.0", "duration = 0.5"))
+    out = tmp_path / "out"
+    before = time.time()
+    assert main(["run", str(scen), "--out", str(out), "--mcap", "--mcap-start", start]) == 0
+    after = time.time()
+    with (out / "run.mcap").open("rb") as fh:
+        first = min(m.log_time for _, _, m in make_reader(fh).iter_messages()) * 1e-9
+    if start == "now":
+        assert before - 1.0 <= first <= after
+    else:  # no zone: UTC
+        assert first == pytest.approx(1_714_564_800.0, abs=1e-6)

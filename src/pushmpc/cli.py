@@ -14,8 +14,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from contextlib import nullcontext
 from dataclasses import replace
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -100,19 +103,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_scenario(sc)
     if args.video and sc.plant != "mujoco":
         raise UsageError("--video needs the MuJoCo plant (--plant mujoco)")
+    _check_live_flags(args)
+    mcap_start = _mcap_start(args.mcap_start) if args.mcap else None
     out = Path(args.out) if args.out is not None else default_out(sc.name)
     folder = OutputFolder(out, overwrite=args.overwrite, scenario=scenario,
                           flag="--out" if args.out is not None else "--out (default runs/NAME)")
+    live = _start_live(args, sc) if args.live else None
     from threadpoolctl import threadpool_limits
 
     from pushmpc.experiments.io import write_run
+    from pushmpc.progress import loop_progress
     from pushmpc.simulation import make_plant, make_policy, simulate
 
     failure: TaskFailed | None = None
     no_plan = False
     # BLAS on one thread, as in a sweep's workers: the controller's matrices are small, and a
     # run exported from a sweep (--export KEY) then reproduces the ledger's row to the last bit.
-    with folder, threadpool_limits(limits=1):
+    with live if live is not None else nullcontext(), folder, threadpool_limits(limits=1):
         tmp = folder.tmp
         assert tmp is not None
         try:
@@ -124,8 +131,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                     from pushmpc.io_mcap import PlanRecorder
 
                     rec = PlanRecorder.for_scenario(sc)
-                res = simulate(sc, plant=plant, policy=policy,
-                               progress=rec if rec is not None else True)
+                progress: Any = rec if rec is not None else True
+                if live is not None:  # publishes each step, then the recorder or the bar
+                    live.policy = policy
+                    live.then = rec if rec is not None else loop_progress(
+                        True, total=None if sc.task.goal is not None
+                        else round(sc.duration / sc.controller.Ts) + 1,
+                        label=f"{sc.name} ({sc.plant})")
+                    progress = live
+                res = simulate(sc, plant=plant, policy=policy, progress=progress)
                 extra = {}
                 if args.video:
                     from pushmpc.plants.render import write_video
@@ -137,7 +151,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             if rec is not None:
                 from pushmpc.io_mcap import write_mcap
 
-                write_mcap(res.log, tmp / "run.mcap", plans=rec.plans, Ts=sc.controller.Ts)
+                write_mcap(res.log, tmp / "run.mcap", plans=rec.plans, Ts=sc.controller.Ts,
+                           t0=_start_time(mcap_start), scene=sc, policy=policy)
         except TaskFailed as exc:
             failure = exc
             no_plan = (isinstance(exc, PlanningError) and sc.task.goal is not None
@@ -159,6 +174,80 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{s['step_time_ms']['median']:.2f} ms / p99 {s['step_time_ms']['p99']:.2f} ms "
           f"({res.wall_time_s:.1f} s wall) -> {out}")
     return 0
+
+
+#: ``--rate`` bounds (× real time).
+LIVE_RATES = (0.01, 1000.0)
+
+
+def _check_live_flags(args: argparse.Namespace) -> None:
+    """``--live-port`` and ``--rate`` need ``--live``; ``--mcap-start`` needs ``--mcap``."""
+    if not args.live:
+        for flag, value in (("--live-port", args.live_port), ("--rate", args.rate)):
+            if value is not None:
+                raise UsageError(f"{flag} needs --live")
+    if args.mcap_start is not None and not args.mcap:
+        raise UsageError("--mcap-start needs --mcap")
+    if args.live_port is not None:
+        _int_in("--live-port", 0, 65535, args.live_port)
+    if args.rate is not None:
+        lo, hi = LIVE_RATES
+        try:
+            rate = float(args.rate)
+        except ValueError:
+            rate = math.nan
+        if not lo <= rate <= hi:  # NaN fails too
+            raise UsageError(f"--rate: expected a number in [{lo:g}, {hi:g}] (times real time),"
+                             f" got {args.rate!r}")
+
+
+def _start_live(args: argparse.Namespace, sc: Any) -> Any:
+    """The live view's server, started; its URL on one line of stderr."""
+    from pushmpc.live import DEFAULT_PORT, LiveUnavailable, LiveView
+
+    port = DEFAULT_PORT if args.live_port is None else int(args.live_port)
+    try:
+        live = LiveView(sc, port=port, rate=1.0 if args.rate is None else float(args.rate))
+    except LiveUnavailable as exc:
+        raise UsageError(str(exc)) from None
+    except Exception as exc:  # the SDK's error, e.g. the port is taken
+        raise UsageError(f"--live-port {port}: cannot serve the live view: "
+                         f"{_one_line(exc)}") from None
+    _say(f"live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)")
+    return live
+
+
+def _mcap_start(text: str | None) -> str | float:
+    """``--mcap-start``: ``"now"`` (the run's wall start) or an ISO-8601 time as Unix seconds
+    (no time zone: UTC); default :data:`pushmpc.io_mcap.DEFAULT_START`."""
+    from pushmpc.io_mcap import DEFAULT_START
+
+    if text is None:
+        return DEFAULT_START
+    if text.strip().lower() == "now":
+        return "now"
+    try:
+        when = datetime.fromisoformat(text.strip())
+    except ValueError:
+        raise UsageError(f"--mcap-start: expected 'now' or an ISO-8601 time such as "
+                         f"2024-05-01T12:00:00Z, got {text!r}") from None
+    if when.tzinfo is None:
+        when = when.replace(tzinfo=UTC)
+    stamp = when.timestamp()
+    if not stamp >= 0.0:
+        raise UsageError(f"--mcap-start: {text!r} is before 1970-01-01 (MCAP times are "
+                         "unsigned)")
+    return stamp
+
+
+def _start_time(start: str | float | None) -> float:
+    """Unix seconds of ``t = 0`` in run.mcap (``"now"``: the wall clock now)."""
+    import time
+
+    if start == "now":
+        return time.time()
+    assert isinstance(start, float)
+    return start
 
 
 def _int_in(flag: str, lo: int, hi: int, text: str) -> int:
@@ -249,6 +338,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--video", action="store_true", help="write an MP4/GIF (MuJoCo plant)")
     r.add_argument("--mcap", action="store_true",
                    help="also write run.mcap (ROS 2 messages, for Foxglove; extra [mcap])")
+    r.add_argument("--mcap-start", metavar="now|ISO-8601",
+                   help="wall time of t = 0 in run.mcap: 'now' or e.g. 2024-05-01T12:00:00Z "
+                   "(UTC without a zone; default 2020-01-01T00:00:00Z)")
+    r.add_argument("--live", action="store_true",
+                   help="show the run live in Foxglove: a WebSocket on 127.0.0.1 (extra [live])")
+    r.add_argument("--live-port", metavar="P",
+                   help="port of --live (default 8765; 0: any free port)")
+    r.add_argument("--rate", metavar="R",
+                   help="with --live, run at R times real time (default 1)")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("bench", help="controller step time per horizon", parents=[common])
     b.add_argument("--horizons", default="5,10,20,40,80",

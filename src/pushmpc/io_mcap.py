@@ -43,9 +43,10 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:
     from pushmpc.interfaces import ControlStep, Measurement
     from pushmpc.scenario import Scenario
+    from pushmpc.scene import Shape
 
-__all__ = ["TOPICS", "PlanRecorder", "friction_cone_use", "predicted_poses", "write_mcap",
-           "yaw_quaternion"]
+__all__ = ["DEFAULT_START", "TOPICS", "PlanRecorder", "friction_cone_use", "predicted_poses",
+           "write_mcap", "yaw_quaternion"]
 
 TOPICS: dict[str, str] = {
     "cmd_vel": "/RosAria/cmd_vel",
@@ -58,8 +59,15 @@ TOPICS: dict[str, str] = {
     "cone": "/pushmpc/friction_cone_use",
     "error": "/pushmpc/tracking_error",
     "status": "/pushmpc/status",
+    "tf": "/tf",
+    "scene": "/scene",
 }
 """Topic of each stream (keys as in the module docstring's order)."""
+
+
+DEFAULT_START = 1_577_836_800.0
+"""Unix time [s] of ``t = 0`` in ``run.mcap`` unless told otherwise: 2020-01-01T00:00:00Z (a
+fixed instant, so two runs of a scenario give the same file; ``pushmpc run --mcap-start``)."""
 
 
 def yaw_quaternion(theta: float) -> tuple[float, float, float, float]:
@@ -203,6 +211,56 @@ class _Messages:
     def string(self, text: str) -> Any:
         return self.T["std_msgs/msg/String"](data=str(text))
 
+    def transforms(self, t: float, frames: Mapping[str, str],
+                   poses: Mapping[str, Sequence[float]]) -> Any:
+        T = self.T
+        out = []
+        for child, (x, y, th) in poses.items():
+            qx, qy, qz, qw = yaw_quaternion(float(th))
+            out.append(T["geometry_msgs/msg/TransformStamped"](
+                header=self.header(t), child_frame_id=frames[child],
+                transform=T["geometry_msgs/msg/Transform"](
+                    translation=T["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=0.0),
+                    rotation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw))))
+        return T["tf2_msgs/msg/TFMessage"](transforms=out)
+
+    def markers(self, t: float, shapes: Sequence[Shape], frames: Mapping[str, str]) -> Any:
+        from pushmpc.scene import FLAT
+
+        T = self.T
+        M = T["visualization_msgs/msg/Marker"]
+        empty = np.zeros(0, dtype=np.uint8)
+        out = []
+        for s in shapes:
+            header = T["std_msgs/msg/Header"](stamp=self.header(t).stamp,
+                                             frame_id=frames[s.frame])
+            color = T["std_msgs/msg/ColorRGBA"](r=s.color[0], g=s.color[1], b=s.color[2],
+                                               a=s.color[3])
+            if s.kind == "box":
+                kind, action, points = M.CUBE, M.ADD, []
+                pose = self.pose(*s.pose)
+                pose.position.z = 0.5 * s.size[2]
+                scale = T["geometry_msgs/msg/Vector3"](x=s.size[0], y=s.size[1], z=s.size[2])
+            else:
+                pts = np.zeros((0, 2)) if s.points is None else s.points
+                if s.closed and len(pts):
+                    pts = np.vstack([pts, pts[:1]])
+                kind, action = M.LINE_STRIP, M.ADD if len(pts) >= 2 else M.DELETE
+                points = [T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=FLAT)
+                          for x, y in pts.tolist()]
+                pose = self.pose(0.0, 0.0, 0.0)
+                scale = T["geometry_msgs/msg/Vector3"](x=0.02, y=0.0, z=0.0)
+            out.append(M(
+                header=header, ns=s.id, id=0, type=kind, action=action, pose=pose, scale=scale,
+                color=color, lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
+                frame_locked=s.frame != "world", points=points, colors=[],
+                texture_resource="", texture=T["sensor_msgs/msg/CompressedImage"](
+                    header=header, format="", data=empty),
+                uv_coordinates=[], text="", mesh_resource="",
+                mesh_file=T["visualization_msgs/msg/MeshFile"](filename="", data=empty),
+                mesh_use_embedded_materials=False))
+        return T["visualization_msgs/msg/MarkerArray"](markers=out)
+
 
 _TYPES = {
     "cmd_vel": "geometry_msgs/msg/Twist", "pose": "nav_msgs/msg/Odometry",
@@ -211,41 +269,74 @@ _TYPES = {
     "object_reference": "geometry_msgs/msg/PoseStamped",
     "forces": "std_msgs/msg/Float64MultiArray", "cone": "std_msgs/msg/Float64MultiArray",
     "error": "std_msgs/msg/Float64MultiArray", "status": "std_msgs/msg/String",
+    "tf": "tf2_msgs/msg/TFMessage", "scene": "visualization_msgs/msg/MarkerArray",
 }
 
 
 def write_mcap(log: Mapping[str, NDArray[Any]], path: str | Path, *,
                plans: Sequence[tuple[float, NDArray[np.float64]]] | None = None,
-               Ts: float | None = None, t0: float = 0.0, frame: str = "odom",
-               child_frame: str = "base_link",
+               Ts: float | None = None, t0: float = DEFAULT_START, frame: str = "odom",
+               child_frame: str = "base_link", package_frame: str = "package",
+               scene: Scenario | None = None, policy: Any = None,
                topics: Mapping[str, str] | None = None) -> dict[str, int]:
     """Write the run ``log`` (one array per column of ``LOG_COLUMNS``) to the MCAP file ``path``.
 
-    ``plans``: :attr:`PlanRecorder.plans` (none written when None); ``Ts``: the plan's stage
-    length (default: the log's step); ``t0``: the stamp of ``t = 0`` [s]; ``topics`` overrides
-    entries of :data:`TOPICS`. Returns the number of messages written per topic key.
+    Parameters
+    ----------
+    log
+        The run's log.
+    path
+        The file to write (replaced only when complete).
+    plans
+        :attr:`PlanRecorder.plans` (none written when None).
+    Ts
+        The plan's stage length [s] (default: the log's step).
+    t0
+        Unix time [s] of ``t = 0`` (default :data:`DEFAULT_START`); it must be ≥ 0.
+    frame, child_frame, package_frame
+        Frame ids of the world, the robot and the package (``/tf``, poses, markers).
+    scene
+        The run's scenario: with it, ``/scene`` markers (:mod:`pushmpc.scene`) are written;
+        without it, none.
+    policy
+        The run's policy (a goal task's plan is drawn from it).
+    topics
+        Overrides entries of :data:`TOPICS`.
+
+    Returns
+    -------
+    dict[str, int]
+        The number of messages written per topic key.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
 
+    from pushmpc.scene import Trail, body_shapes, static_shapes, step_shapes
+
+    if not (math.isfinite(t0) and t0 >= 0.0):
+        raise ValueError(f"t0: must be a finite Unix time >= 0, got {t0!r}")
     names = {**TOPICS, **(topics or {})}
+    frames = {"world": frame, "robot": child_frame, "package": package_frame}
     out = Path(path)
     t = np.asarray(log["t"], dtype=float)
     if Ts is None:
         Ts = float(np.median(np.diff(t))) if len(t) > 1 else 0.1
     m = _Messages(frame, child_frame)
-    counts = dict.fromkeys(names, 0)
+    counts = dict.fromkeys((k for k in names if k != "scene" or scene is not None), 0)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.stem}.") as tmp:
         bag = Path(tmp) / out.stem
         with Writer(bag, version=Writer.VERSION_LATEST,
                     storage_plugin=StoragePlugin.MCAP) as writer:
             conns = {k: writer.add_connection(names[k], _TYPES[k], typestore=m.store)
-                     for k in names}
+                     for k in names if k != "scene" or scene is not None}
 
             def put(key: str, stamp: float, msg: Any) -> None:
                 data = m.store.serialize_cdr(msg, _TYPES[key])
                 writer.write(conns[key], round(stamp * 1e9), data)
                 counts[key] += 1
 
+            bodies = body_shapes(scene) if scene is not None else []
+            robot_trail, package_trail = Trail(), Trail()
+            per_second = max(1, round(1.0 / Ts))
             plan_iter = iter(sorted(plans or [], key=lambda p: p[0]))
             nxt = next(plan_iter, None)
             col = {k: np.asarray(v) for k, v in log.items()}
@@ -261,15 +352,31 @@ def write_mcap(log: Mapping[str, NDArray[Any]], path: str | Path, *,
                     ref = [col[f"{pre}x"][i], col[f"{pre}y"][i], col[f"{pre}theta"][i]]
                     if np.all(np.isfinite(ref)):
                         put(key, ts, m.pose_stamped(ts, ref))
+                plan = None
                 while nxt is not None and nxt[0] <= float(t[i]) + 1e-9:
                     if abs(nxt[0] - float(t[i])) <= 1e-9:
-                        put("plan", ts, m.path(ts, nxt[1], Ts))
+                        plan = nxt[1]
+                        put("plan", ts, m.path(ts, plan, Ts))
                     nxt = next(plan_iter, None)
+                package = [col["obj_x"][i], col["obj_y"][i], col["obj_theta"][i]]
+                put("tf", ts, m.transforms(ts, frames, {"robot": robot, "package": package}))
+                if scene is not None:
+                    robot_trail.append(float(robot[0]), float(robot[1]))
+                    package_trail.append(float(package[0]), float(package[1]))
+                    shapes = bodies + step_shapes(plan, robot_trail, package_trail)[:1]
+                    if i % per_second == 0 or i == len(t) - 1:  # the slower shapes once a second
+                        shapes = (static_shapes(scene, policy) + shapes
+                                  + step_shapes(plan, robot_trail, package_trail)[1:])
+                    put("scene", ts, m.markers(ts, shapes, frames))
                 f = [col[c][i] for c in ("f1R", "f1L", "f2R", "f2L")]
-                put("forces", ts, m.array(f, "f1R,f1L,f2R,f2L"))
-                put("cone", ts, m.array(friction_cone_use(f), "use1,use2"))
+                if np.all(np.isfinite(f)):
+                    put("forces", ts, m.array(f, "f1R,f1L,f2R,f2L"))
+                    use = friction_cone_use(f)
+                    if np.any(np.isfinite(use)):  # between pushes: no message
+                        put("cone", ts, m.array(np.nan_to_num(use, nan=0.0), "use1,use2"))
                 e = [col[c][i] for c in ("e_x", "e_y", "e_theta", "e_v", "e_omega")]
-                put("error", ts, m.array(e, "e_x,e_y,e_theta,e_v,e_omega"))
+                if np.all(np.isfinite(e)):
+                    put("error", ts, m.array(e, "e_x,e_y,e_theta,e_v,e_omega"))
                 put("status", ts, m.string(str(col["status"][i])))
         shutil.move(str(bag / f"{out.stem}.mcap"), out)
     return counts
