@@ -326,3 +326,40 @@ def test_a_taken_port_exits_2(tmp_path: Path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--live-port {port}: cannot serve" in err
     assert not out.exists()
+
+
+GOAL = """
+name = "live-goal"
+plant = "quasistatic"
+duration = 60.0
+[task]
+start = [0.0, 0.0, 0.0]
+goal = [1.2, 0.4, 0.0]
+[workspace]
+bounds = [-1.0, -1.5, 3.0, 1.5]
+[[workspace.obstacles]]
+polygon = [[2.5, -1.4], [2.9, -1.4], [2.9, -1.0]]
+"""
+
+
+def test_static_shapes_of_a_goal_task(tmp_path: Path):
+    """The room, the obstacle, the goal footprint and the plan's package path, push by push."""
+    from pushmpc.scenario import load_scenario
+    from pushmpc.scene import static_shapes
+    from pushmpc.simulation import make_task
+
+    (tmp_path / "g.toml").write_text(GOAL)
+    sc = load_scenario(tmp_path / "g.toml")
+    task = make_task(sc)
+    shapes = {s.id: s for s in static_shapes(sc, task)}
+    assert shapes["room"].closed and shapes["room"].frame == "world"
+    np.testing.assert_allclose(shapes["room"].points,
+                               [[-1.0, -1.5], [3.0, -1.5], [3.0, 1.5], [-1.0, 1.5]])
+    np.testing.assert_allclose(shapes["obstacle-0"].points[2], [2.9, -1.0])
+    assert shapes["goal"].pose == pytest.approx((1.2, 0.4, 0.0))
+    assert shapes["goal"].size[:2] == pytest.approx(tuple(sc.object.size))
+    planned = [shapes[f"planned-{i}"].points for i in range(len(task.plan))]
+    assert len(planned) >= 1 and f"planned-{len(task.plan)}" not in shapes
+    np.testing.assert_allclose(planned[0][0], [0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(planned[-1][-1], task.plan[-1].end[:2], atol=1e-6)
+    np.testing.assert_allclose(planned[-1][-1], [1.2, 0.4], atol=0.05)

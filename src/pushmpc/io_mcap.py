@@ -16,16 +16,25 @@ layout made for the robot works on a simulation)::
     /pushmpc/friction_cone_use    std_msgs/msg/Float64MultiArray (use1, use2), see below
     /pushmpc/tracking_error       std_msgs/msg/Float64MultiArray e = (e_x, e_y, e_θ, e_v, e_ω)
     /pushmpc/status               std_msgs/msg/String            the step's status
+    /tf                           tf2_msgs/msg/TFMessage         odom -> base_link, odom -> package
+    /scene                        visualization_msgs/msg/MarkerArray  pushmpc.scene's shapes
 
 Poses are in the frame ``odom`` (the log's world frame Σ_w), the robot's child frame
-``base_link``; stamps are the log's ``t`` plus ``t0``. The plan is recorded during the run by
-:class:`PlanRecorder` (the log has no room for it); steps without a plan (a braking fallback, a
-finished task) publish none, nor do steps whose reference is undefined (NaN).
+``base_link``, the package's ``package``; stamps are the log's ``t`` plus ``t0``, a Unix time
+(default :data:`DEFAULT_START`). The plan is recorded during the run by :class:`PlanRecorder`
+(the log has no room for it); steps without a plan (a braking fallback, a finished task) publish
+none, nor do steps whose reference is undefined (NaN). ``/scene`` (with ``scene=``) has one
+marker namespace per shape of :mod:`pushmpc.scene`: the footprints and the plan's path every
+step, the static shapes and the trails at the first step, once a simulated second and at the
+last.
 
 Friction-cone use of contact point ``i`` is ``(f_iL − f_iR) / (f_iL + f_iR)``: the tangential
 force over μ times the normal force, since the edge forces act along ``(cos θ_μ, ∓ sin θ_μ)``
 with ``tan θ_μ = μ`` (paper eqs. (thetamu), (fc)); ±1 is the edge of the cone (the onset of
-sliding), NaN without a normal force.
+sliding), NaN without a normal force (:func:`friction_cone_use`). No message holds a NaN: the
+cone message is left out where neither point carries a normal force (between pushes), an
+unloaded point reads the sentinel 0 while the other is loaded, and a force or error message
+with a value that is not finite is left out.
 """
 
 from __future__ import annotations
