@@ -361,3 +361,42 @@ def test_task_failures_are_task_failed() -> None:
                          workspace=Workspace(bounds=(-1, -1, 1, 1)))
     assert issubclass(PlanningError, TaskFailed)
     assert ManipulationSettings().max_recoveries >= 1
+
+
+def test_a_failed_switch_is_not_planned_again_from_the_same_cell(monkeypatch) -> None:
+    """Every repositioning fails: each (cell of 0.1 m and 32 headings, from-face, to-face) is
+    planned once, the repeats are counted as skipped, and the search still ends with a
+    PlanningError, not an exception."""
+    import pushmpc.planning.search as search_mod
+    from pushmpc.planning.search_nodes import state_key
+
+    pl = planner(Workspace(bounds=(-1.0, -1.5, 3.0, 1.5)),
+                 settings=SearchSettings(max_expansions=400, time_budget_s=30.0))
+    keys: list[tuple] = []
+
+    def fails(robot_pose, object_pose, face, ws, deadline):
+        from_face = next(f for f in ("rear", "right", "front", "left")
+                         if np.allclose(pl.faces[f].robot_poses(np.asarray(object_pose)),
+                                        robot_pose))
+        keys.append((*state_key(np.asarray(object_pose), None, False)[:3],
+                     from_face, face))
+        return None
+
+    monkeypatch.setattr(pl, "search_repositioning", fails)
+    real = search_mod.SearchOutcome
+
+    class Spy(real):  # type: ignore[misc, valid-type]
+        last: real | None = None
+
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            Spy.last = self
+
+    monkeypatch.setattr(search_mod, "SearchOutcome", Spy)
+    with pytest.raises(PlanningError):
+        pl.plan((0.0, 0.0, 0.0), (2.0, -0.5, -0.5 * math.pi))
+    out = Spy.last
+    assert out is not None
+    assert keys and len(keys) == len(set(keys))
+    assert out.repositionings_planned == len(keys) == out.repositionings_failed
+    assert out.repositionings_skipped > 0

@@ -97,6 +97,7 @@ class PushPlanner(PushProblem):
             out.plan.stats.update(stage="search", expansions=out.expansions,
                                   repositionings_planned=out.repositionings_planned,
                                   repositionings_failed=out.repositionings_failed,
+                                  repositionings_skipped=out.repositionings_skipped,
                                   stopped=out.stopped)
             return out.plan
         tried = np.array(out.tried) if out.tried else None

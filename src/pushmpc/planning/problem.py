@@ -84,7 +84,7 @@ class SearchSettings:
                           "its pushes, larger: faster first plans)", lo=1.0, hi=10.0)
     max_expansions: int = param(20000, "most search states expanded per planning call",
                                 lo=1, hi=10_000_000)
-    repositioning_time_s: float = param(0.3, "wall-clock limit of one repositioning path "
+    repositioning_time_s: float = param(0.12, "wall-clock limit of one repositioning path "
                                         "search inside the planner's search [s]", lo=0.01,
                                         hi=60.0)
     region_margin: float = param(2.0, "without walls: the search region is the start's and "

@@ -50,12 +50,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.geometry import box_corners
 from pushmpc.model.params import RobotParams
-from pushmpc.planning.errors import PlanningError, _unit, _wrap
+from pushmpc.planning.errors import _unit, _wrap
 from pushmpc.planning.footprint import robot_footprint
 from pushmpc.planning.pushes import face_geometry
 from pushmpc.planning.repositioning import Repositioning, RepositionSettings
 from pushmpc.planning.robot_lattice import (
     GridHeuristic,
+    RobotPathSettings,
     RoomChecker,
     approach_times,
     lattice_dirs,
@@ -73,49 +74,6 @@ _EPS_ANGLE = 1e-12  # turns smaller than this [rad] are left out
 _SHORTCUT_CHECKS = 600  # most line/turn checks spent shortcutting one path
 # kinds of the last move of a search state (a new kind starts a new leg)
 _NONE, _BACK, _FWD, _REV, _LEFT, _RIGHT = range(6)
-
-
-@dataclass(frozen=True)
-class RobotPathSettings:
-    """The repositioning path search (:func:`plan_robot_path`)."""
-
-    resolution: float = 0.05
-    """Lattice spacing [m]."""
-    headings: int = 16
-    """Lattice headings (directions of small integer vectors, about 2π/headings apart)."""
-    max_expansions: int = 20000
-    """Most lattice states expanded per query."""
-    reverse_factor: float = 1.5
-    """Reversing is driven at ``speed / reverse_factor`` (the time multiplier of reversing),
-    ≥ 1."""
-    package_clearance: float = 0.03
-    """Clearance [m] the robot keeps from the package except on the back and approach legs."""
-    back_offs: tuple[float, ...] = (0.10, 0.15, 0.20, 0.30, 0.45)
-    """Lengths of the first reverse leg away from the package [m] (rounded to the lattice)."""
-    standoffs: tuple[float, ...] = (0.10, 0.20, 0.35, 0.55)
-    """Gaps between the bumper and the next face at the start of the approach [m]
-    (> ``package_clearance``)."""
-    weight: float = 3.0
-    """Weight of the heuristic in the A* key ``g + weight · h`` (≥ 1; the path found costs at
-    most about ``weight`` times the lattice optimum; larger: fewer expansions)."""
-
-    def __post_init__(self) -> None:
-        if not self.resolution > 0.0:
-            raise PlanningError(f"resolution: must be > 0, got {self.resolution}")
-        if not 4 <= self.headings <= 32:
-            raise PlanningError(f"headings: must be in [4, 32], got {self.headings}")
-        if self.max_expansions < 0:
-            raise PlanningError(f"max_expansions: must be >= 0, got {self.max_expansions}")
-        if not self.reverse_factor >= 1.0:
-            raise PlanningError(f"reverse_factor: must be >= 1, got {self.reverse_factor}")
-        if not self.package_clearance >= 0.0:
-            raise PlanningError("package_clearance: must be >= 0")
-        if not self.standoffs or min(self.standoffs) <= self.package_clearance:
-            raise PlanningError("standoffs: need at least one, each > package_clearance")
-        if any(not b > 0.0 for b in self.back_offs):
-            raise PlanningError("back_offs: each must be > 0")
-        if not self.weight >= 1.0:
-            raise PlanningError(f"weight: must be >= 1, got {self.weight}")
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,6 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,74 +40,28 @@ from pushmpc.model.params import Segment
 from pushmpc.planning.errors import PlanningError, _wrap
 from pushmpc.planning.extent import inside_walls, push_vertices, swept_bbox
 from pushmpc.planning.primitives import Primitive
-from pushmpc.planning.problem import PushProblem, TaskPlan, push_length
+from pushmpc.planning.problem import PushProblem, TaskPlan
 from pushmpc.planning.pushes import FACES, PushAction
 from pushmpc.planning.repositioning import Repositioning
+from pushmpc.planning.search_nodes import (
+    Node,
+    SearchOutcome,
+    merge_segments,
+    search_region,
+    shortest_on_face,
+    state_key,
+)
 from pushmpc.planning.sweeps import push_footprints
 from pushmpc.planning.workspace import Workspace
 
-__all__ = ["SearchOutcome", "best_first", "search_region"]
+__all__ = ["SearchOutcome", "best_first", "search_region"]  # two from search_nodes
 
-_CELL = 0.1
-_HEADING_BINS = 32
 _BATCH = 8
 _PRE_PER_FACE = 30
 _PRE_CHECKS = 40
 _PRE_RADIUS = 3.0
 _CONNECT = 6
 FACE_LIST = tuple(FACES)
-
-
-@dataclass
-class _Node:
-    pose: NDArray[np.float64]
-    face: str | None
-    """The face the robot touches (None: the robot is free, at ``robot``)."""
-    g: float
-    in_push: bool
-    """Reached by a push (a further primitive continues the same push)."""
-    pushes: int
-    parent: int
-    edge: tuple[Any, ...]
-    robot: NDArray[np.float64] | None = None
-    """The robot's pose where it is not at ``face``'s nominal contact (the roots)."""
-    verified: bool = True
-    goal: bool = False
-    bound: float = 0.0
-    est: float = math.nan
-    """The search's guide to the goal [s] (:meth:`_Search.estimate`)."""
-
-
-@dataclass
-class SearchOutcome:
-    """What :func:`best_first` found: the best plan (or None) and how the search went."""
-
-    plan: TaskPlan | None
-    expansions: int = 0
-    repositionings_planned: int = 0
-    repositionings_failed: int = 0
-    stopped: str = "exhausted"
-    """``exhausted`` (nothing left to expand), ``budget`` (time), ``expansions``
-    (``max_expansions``), ``first`` (the first plan was kept)."""
-    tried: list[NDArray[np.float64]] = field(default_factory=list)
-    root_moves: int = 0
-    """Moves (pushes or switches) found from the start: 0 means the package cannot move."""
-
-
-def search_region(pl: PushProblem, s: NDArray[np.float64], g: NDArray[np.float64],
-                  ws: Workspace) -> tuple[float, float, float, float]:
-    """Where the package's centre may go: the room, or without walls the start's and goal's
-    bounding box grown by ``region_margin``."""
-    if ws.bounds is not None:
-        return ws.bounds
-    m = pl.settings.region_margin
-    return (min(s[0], g[0]) - m, min(s[1], g[1]) - m, max(s[0], g[0]) + m,
-            max(s[1], g[1]) + m)
-
-
-def _key(pose: NDArray[np.float64], face: str | None, in_push: bool) -> tuple[Any, ...]:
-    k = round(_wrap(float(pose[2])) / (2.0 * math.pi / _HEADING_BINS)) % _HEADING_BINS
-    return (round(float(pose[0]) / _CELL), round(float(pose[1]) / _CELL), k, face, in_push)
 
 
 class _Search:
@@ -132,9 +85,10 @@ class _Search:
         self.pre_poses, self.pre_cost, self.pre_face = self._pre_goal()
         self.switch_matrix = np.array([[0.0 if f == g else self.switch[f, g] for g in FACE_LIST]
                                        for f in FACE_LIST])
-        self.nodes: list[_Node] = []
+        self.nodes: list[Node] = []
         self.heap: list[tuple[float, float, int]] = []
         self.best_g: dict[tuple[Any, ...], float] = {}
+        self.failed_switches: set[tuple[Any, ...]] = set()
         self.out = SearchOutcome(None)
         self.best: TaskPlan | None = None
         self._roots(robot_pose, current_face)
@@ -274,7 +228,7 @@ class _Search:
                          self.pre_cost[None, :]).min(axis=1)
         return out
 
-    def h(self, n: _Node) -> float:
+    def h(self, n: Node) -> float:
         """An admissible lower bound on the time to go (module docstring)."""
         return self.h_pose(n.pose, n.in_push)
 
@@ -286,9 +240,9 @@ class _Search:
             return 0.0
         return length / self.pl.speed + (0.0 if in_push else self.pl.push_overhead)
 
-    def add(self, n: _Node) -> None:
+    def add(self, n: Node) -> None:
         if not n.goal:
-            key = _key(n.pose, n.face, n.in_push)
+            key = state_key(n.pose, n.face, n.in_push)
             if n.g >= self.best_g.get(key, math.inf) - 1e-9:
                 return
             if n.verified:
@@ -306,7 +260,7 @@ class _Search:
             f = n.g + self.w * n.est
         heapq.heappush(self.heap, (f, -n.g, len(self.nodes) - 1))
 
-    def robot_at(self, n: _Node) -> NDArray[np.float64]:
+    def robot_at(self, n: Node) -> NDArray[np.float64]:
         if n.robot is not None:
             return n.robot
         assert n.face is not None
@@ -318,13 +272,13 @@ class _Search:
             # the start of a task: the robot is placed touching the first push's face
             for f in FACES:
                 if self.pl.robot_clear(s[None], f, self.ws)[0]:
-                    self.add(_Node(s, f, 0.0, False, 0, -1, ("placed",)))
+                    self.add(Node(s, f, 0.0, False, 0, -1, ("placed",)))
             return
         rp = None if robot_pose is None else np.asarray(robot_pose, dtype=float).reshape(3)
-        self.add(_Node(s, current_face, 0.0, False, 0, -1, ("root",), robot=rp))
+        self.add(Node(s, current_face, 0.0, False, 0, -1, ("root",), robot=rp))
 
     # ------------------------------------------------------------------ expansion
-    def _start_cost(self, n: _Node) -> tuple[float, int]:
+    def _start_cost(self, n: Node) -> tuple[float, int]:
         return (0.0, n.pushes) if n.in_push else (self.pl.push_overhead, n.pushes + 1)
 
     def expand(self, batch: list[int]) -> list[int]:
@@ -366,7 +320,7 @@ class _Search:
             for j, (_, i, end, prim) in enumerate(kids):
                 n = self.nodes[i]
                 extra, count = self._start_cost(n)
-                child = _Node(end, prim.face, n.g + prim.robot_length / pl.speed + extra, True,
+                child = Node(end, prim.face, n.g + prim.robot_length / pl.speed + extra, True,
                               count, i, ("prim", prim), est=float(est[ns + j]))
                 before = len(self.nodes)
                 self.add(child)
@@ -379,7 +333,7 @@ class _Search:
                 if n.face is not None and not n.in_push and \
                         n.pushes < pl.settings.max_pushes - 1:
                     moves[b] += self.connect(i, n)
-        cands: list[_Node] = []
+        cands: list[Node] = []
         for b, i in enumerate(batch):
             n = self.nodes[i]
             if (n.in_push or n.edge[0] == "root") and n.pushes < pl.settings.max_pushes:
@@ -394,7 +348,7 @@ class _Search:
                 self.add(c)
         return moves
 
-    def connect(self, i: int, n: _Node) -> int:
+    def connect(self, i: int, n: Node) -> int:
         """Two-push completions from a node where a push starts (the start, after a switch):
         lazy nodes at the pre-goal poses of the other faces that a Dubins push on the node's
         face reaches inside the walls, the cheapest few by the time
@@ -418,7 +372,7 @@ class _Search:
             if not math.isfinite(total[k]):
                 break
             j = other[k]
-            node = _Node(self.pre_poses[j].copy(), n.face, n.g + L[k] / self.pl.speed + extra,
+            node = Node(self.pre_poses[j].copy(), n.face, n.g + L[k] / self.pl.speed + extra,
                          True, count, i, ("connect", (int(w[k]), pieces[k, w[k]])),
                          verified=False,
                          est=float(self.switch_matrix[fi][self.pre_face[j]] +
@@ -427,7 +381,7 @@ class _Search:
             found += 1
         return found
 
-    def _shot(self, i: int, n: _Node, length: float, word: int,
+    def _shot(self, i: int, n: Node, length: float, word: int,
               pieces: NDArray[np.float64]) -> int:
         """A goal node for the shortest fitting Dubins push to the goal from node ``i`` on its
         face; its sweep is checked against the obstacles when it is popped
@@ -436,7 +390,7 @@ class _Search:
             return 0
         extra, count = self._start_cost(n)
         cost = n.g + float(length) / self.pl.speed + extra
-        self.add(_Node(self.g.copy(), n.face, cost, True, count, i,
+        self.add(Node(self.g.copy(), n.face, cost, True, count, i,
                        ("shot", (int(word), pieces)), goal=True, verified=False))
         return 1
 
@@ -459,11 +413,11 @@ class _Search:
         n.verified = True
         return True
 
-    def switches(self, i: int, n: _Node) -> list[_Node]:
+    def switches(self, i: int, n: Node) -> list[Node]:
         """Lazy switch nodes to the other faces where the robot fits (:meth:`verify_switch`
         plans the repositioning when one is popped)."""
         rp = self.robot_at(n)
-        found: list[_Node] = []
+        found: list[Node] = []
         for f in FACES:
             if f == n.face or not self.pl.robot_clear(n.pose[None], f, self.ws)[0]:
                 continue
@@ -471,7 +425,7 @@ class _Search:
                                              None if n.robot is not None else n.face)
             if not math.isfinite(lb):
                 continue
-            found.append(_Node(n.pose, f, n.g + lb, False, n.pushes, i, ("switch", None),
+            found.append(Node(n.pose, f, n.g + lb, False, n.pushes, i, ("switch", None),
                                verified=False, bound=lb))
         return found
 
@@ -480,16 +434,25 @@ class _Search:
         n = self.nodes[i]
         parent = self.nodes[n.parent]
         assert n.face is not None
+        # a switch that failed once is not planned again from the same cell of the search's
+        # pruning grid (0.1 m, 32 headings), between the same faces, with the robot at contact
+        cell = None if parent.robot is not None else \
+            (*state_key(n.pose, parent.face, False)[:3], parent.face, n.face)
+        if cell is not None and cell in self.failed_switches:
+            self.out.repositionings_skipped += 1
+            return False
         self.out.repositionings_planned += 1
         rp = self.pl.search_repositioning(self.robot_at(parent), n.pose, n.face, self.ws,
                                           self.deadline)
         if rp is None:
             self.out.repositionings_failed += 1
+            if cell is not None:
+                self.failed_switches.add(cell)
             return False
         n.edge = ("switch", rp)
         n.verified = True
         true_g = parent.g + rp.duration
-        key = _key(n.pose, n.face, n.in_push)
+        key = state_key(n.pose, n.face, n.in_push)
         if true_g >= self.best_g.get(key, math.inf) - 1e-9:
             return False
         if true_g > n.g + 1e-6:  # dearer than its bound: back in the queue at its true cost
@@ -518,7 +481,7 @@ class _Search:
             nonlocal segs, start
             if segs and start is not None and face is not None:
                 kin = self.pl.faces[face]
-                pushes.append(PushAction(face, tuple(_merge(segs)),
+                pushes.append(PushAction(face, tuple(merge_segments(segs)),
                                          (float(start[0]), float(start[1]), float(start[2])),
                                          kin.d, kin.push_size))
             segs, start = [], None
@@ -548,7 +511,7 @@ class _Search:
         clears = []
         for k, p in enumerate(pushes):
             if pl.settings.refine:
-                better = _shortest_on_face(pl, p, self.ws)
+                better = shortest_on_face(pl, p, self.ws)
                 if better is not None:
                     pushes[k] = p = better
             c = pl.check_push(p, self.ws)
@@ -593,13 +556,13 @@ class _Search:
                     if n.edge[0] == "connect":
                         if not self.verify_shot(i):
                             continue
-                        key = _key(n.pose, n.face, n.in_push)
+                        key = state_key(n.pose, n.face, n.in_push)
                         if n.g >= self.best_g.get(key, math.inf) - 1e-9:
                             continue
                         self.best_g[key] = n.g
                     elif not self.verify_switch(i):
                         continue
-                if n.g > self.best_g.get(_key(n.pose, n.face, n.in_push), math.inf) + 1e-9:
+                if n.g > self.best_g.get(state_key(n.pose, n.face, n.in_push), math.inf) + 1e-9:
                     continue
                 batch.append(i)
                 if batch and self.heap and self.heap[0][0] > \
@@ -620,39 +583,6 @@ class _Search:
                     out.root_moves += mv
         out.plan = self.best
         return out
-
-
-def _merge(segs: list[Segment]) -> list[Segment]:
-    """Consecutive straights, and consecutive arcs of one radius turning one way, as one."""
-    out: list[Segment] = []
-    for s in segs:
-        if out and s.kind == out[-1].kind == "line":
-            out[-1] = Segment("line", length=out[-1].length + s.length)
-        elif out and s.kind == out[-1].kind == "arc" and s.radius == out[-1].radius and \
-                (s.angle_deg > 0) == (out[-1].angle_deg > 0):
-            out[-1] = Segment("arc", radius=s.radius, angle_deg=out[-1].angle_deg + s.angle_deg)
-        else:
-            out.append(s)
-    return out
-
-
-def _shortest_on_face(pl: PushProblem, p: PushAction, ws: Workspace) -> PushAction | None:
-    """The shortest collision-free push on ``p``'s face between its start and end, if it is
-    shorter than ``p`` (a Dubins path: the shortest push between two poses on a face)."""
-    kin = pl.faces[p.face]
-    end = p.end
-    lengths, pieces = kin.lengths(np.asarray(p.start), end)
-    own = push_length(p)
-    for w in np.argsort(lengths):
-        if not math.isfinite(lengths[w]) or lengths[w] >= own - 1e-6:
-            return None
-        a = kin.action(p.start, int(w), pieces[w])
-        e = a.end - end
-        if math.hypot(e[0], e[1]) > 1e-6 or abs(_wrap(float(e[2]))) > 1e-6:
-            continue
-        if pl.check_push(a, ws) is not None:
-            return a
-    return None
 
 
 def best_first(pl: PushProblem, s: NDArray[np.float64], g: NDArray[np.float64],
