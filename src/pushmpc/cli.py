@@ -267,9 +267,11 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="shorter paths, fewer offsets")
     rp.add_argument("--plant", choices=("quasistatic", "mujoco"), default="mujoco")
     rp.set_defaults(func=cmd_reproduce)
-    from pushmpc.ros.commands import add_ros_parser  # rospy is imported only when a node runs
+    # rospy or cyclonedds is imported only when a node runs
+    from pushmpc.ros.commands import add_ros2_parser, add_ros_parser
 
     add_ros_parser(sub)
+    add_ros2_parser(sub)
 
     from pushmpc.sweep.cli import add_sweep_parser
 

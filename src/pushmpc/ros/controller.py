@@ -40,9 +40,10 @@ import math
 import signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,7 +53,7 @@ from pushmpc.interrupts import raise_pending
 from pushmpc.ros import messages as rm
 from pushmpc.scenario import Scenario
 
-__all__ = ["ControllerOptions", "run_controller"]
+__all__ = ["ControllerNode", "ControllerOptions", "PoseBuffer", "control_loop", "run_controller"]
 
 
 @dataclass(frozen=True)
@@ -76,33 +77,152 @@ class ControllerOptions:
     """Give up if the poses have not arrived within this wall time [s]."""
 
 
-class _Latest:
-    """The latest pose messages, their stamps and arrival times (callbacks run in threads)."""
+class PoseBuffer:
+    """The latest poses, their stamps and arrival times (the transport's callbacks put them,
+    from its threads; the loop reads them under ``cond``).
 
-    def __init__(self) -> None:
+    Parameters
+    ----------
+    now : callable
+        The middleware's time [s] (ROS time), taken as the stamp of an unstamped pose.
+    """
+
+    def __init__(self, now: Callable[[], float]) -> None:
         self.cond = threading.Condition()
+        self.now = now
         self.odom: tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None = None
         self.package: tuple[NDArray[np.float64], float, float] | None = None
 
-    @staticmethod
-    def _stamp(header: Any) -> float:
-        import rospy
-
-        s = rm.stamp_seconds(header.stamp)
-        return s if s > 0.0 else rospy.get_time()
-
-    def on_odom(self, msg: Any) -> None:
-        pose, vel = rm.odometry_pose(msg)
-        item = (pose, vel, self._stamp(msg.header), time.perf_counter())
+    def put_odom(self, pose: NDArray[np.float64], vel: NDArray[np.float64],
+                 stamp: float) -> None:
+        """The robot's pose ``(x, y, θ)`` and velocity ``(v, ω)`` stamped ``stamp`` [s]."""
+        item = (pose, vel, stamp if stamp > 0.0 else self.now(), time.perf_counter())
         with self.cond:
             self.odom = item
             self.cond.notify_all()
 
-    def on_package(self, msg: Any) -> None:
-        item = (rm.pose_xytheta(msg), self._stamp(msg.header), time.perf_counter())
+    def put_package(self, pose: NDArray[np.float64], stamp: float) -> None:
+        """The package's pose ``(x, y, θ)`` stamped ``stamp`` [s]."""
+        item = (pose, stamp if stamp > 0.0 else self.now(), time.perf_counter())
         with self.cond:
             self.package = item
             self.cond.notify_all()
+
+
+class ControllerNode(Protocol):
+    """What the control loop needs from a middleware (ROS 1: :class:`_Ros1Node`; ROS 2 over
+    DDS: :class:`pushmpc.ros.ros2.Ros2ControllerNode`). Stamps and times are ROS time [s]."""
+
+    use_sim_time: bool
+
+    def now(self) -> float:
+        """ROS time now [s] (``/clock`` when ``use_sim_time``)."""
+        ...
+
+    def is_shutdown(self) -> bool:
+        """Whether the middleware asked the node to end."""
+        ...
+
+    def cmd(self, v: float, omega: float) -> None:
+        """Publish a velocity command on ``/RosAria/cmd_vel`` [m/s, rad/s]."""
+        ...
+
+    def plan(self, stamp: float, poses: NDArray[np.float64]) -> None:
+        """Publish the predicted robot path ``poses`` (n, 3) on ``~plan``."""
+        ...
+
+    def reference(self, stamp: float, poses: NDArray[np.float64]) -> None:
+        """Publish the robot reference (latched) on ``~reference``."""
+        ...
+
+    def reference_pose(self, stamp: float, pose: NDArray[np.float64]) -> None:
+        """Publish ξ_d(t_k) on ``~reference_pose``."""
+        ...
+
+    def object_reference(self, stamp: float, pose: NDArray[np.float64]) -> None:
+        """Publish the package's reference pose on ``~object_reference``."""
+        ...
+
+    def status(self, text: str) -> None:
+        """Publish one JSON object on ``~status``."""
+        ...
+
+    def describe(self) -> dict[str, Any]:
+        """``{"node": name, "topics": {"cmd_vel", "pose", "package", "plan"}}``."""
+        ...
+
+    def close(self, ok: bool) -> None:
+        """End the node (after the last zero command)."""
+        ...
+
+
+class _Ros1Node:
+    """The controller's topics on rospy (module docstring)."""
+
+    def __init__(self, latest: PoseBuffer, argv: list[str], opt: ControllerOptions,
+                 Ts: float) -> None:
+        import rospy
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from std_msgs.msg import String
+
+        self._rospy, self._String, self._frame, self._dt = rospy, String, opt.frame, Ts
+        rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
+        latest.now = rospy.get_time
+        self.use_sim_time = bool(rospy.get_param("/use_sim_time", False))
+        self.cmd_pub = rospy.Publisher("/RosAria/cmd_vel", Twist, queue_size=10)
+        self.plan_pub = rospy.Publisher("~plan", PathMsg, queue_size=2)
+        self.ref_pub = rospy.Publisher("~reference", PathMsg, queue_size=1, latch=True)
+        self.refpose_pub = rospy.Publisher("~reference_pose", PoseStamped, queue_size=2)
+        self.objref_pub = rospy.Publisher("~object_reference", PoseStamped, queue_size=2)
+        self.status_pub = rospy.Publisher("~status", String, queue_size=10)
+
+        def on_odom(msg: Any) -> None:
+            latest.put_odom(*rm.odometry_pose(msg), rm.stamp_seconds(msg.header.stamp))
+
+        def on_package(msg: Any) -> None:
+            latest.put_package(rm.pose_xytheta(msg), rm.stamp_seconds(msg.header.stamp))
+
+        rospy.Subscriber("/RosAria/pose", Odometry, on_odom, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber("/package/pose", PoseStamped, on_package, queue_size=10,
+                         tcp_nodelay=True)
+        rospy.on_shutdown(lambda: self.cmd(0.0, 0.0))
+
+    def now(self) -> float:
+        return float(self._rospy.get_time())
+
+    def is_shutdown(self) -> bool:
+        return bool(self._rospy.is_shutdown())
+
+    def cmd(self, v: float, omega: float) -> None:
+        self.cmd_pub.publish(rm.twist(v, omega))
+
+    def plan(self, stamp: float, poses: NDArray[np.float64]) -> None:
+        self.plan_pub.publish(rm.path(stamp, poses, self._frame, self._dt))
+
+    def reference(self, stamp: float, poses: NDArray[np.float64]) -> None:
+        self.ref_pub.publish(rm.path(stamp, poses, self._frame, self._dt))
+
+    def reference_pose(self, stamp: float, pose: NDArray[np.float64]) -> None:
+        self.refpose_pub.publish(rm.pose_stamped(stamp, pose, self._frame))
+
+    def object_reference(self, stamp: float, pose: NDArray[np.float64]) -> None:
+        self.objref_pub.publish(rm.pose_stamped(stamp, pose, self._frame))
+
+    def status(self, text: str) -> None:
+        self.status_pub.publish(self._String(data=text))
+
+    def describe(self) -> dict[str, Any]:
+        rospy = self._rospy
+        return {"node": rospy.get_name(),
+                "topics": {"cmd_vel": self.cmd_pub.resolved_name,
+                           "pose": rospy.resolve_name("/RosAria/pose"),
+                           "package": rospy.resolve_name("/package/pose"),
+                           "plan": self.plan_pub.resolved_name}}
+
+    def close(self, ok: bool) -> None:
+        self._rospy.signal_shutdown("pushmpc: done" if ok else "pushmpc: error")
 
 
 def _ltv(policy: Any) -> Any:
@@ -112,18 +232,46 @@ def _ltv(policy: Any) -> Any:
 
 def run_controller(sc: Scenario, out: Path, argv: list[str],
                    options: ControllerOptions | None = None) -> dict[str, Any]:
-    """Run the node until the task ends; write ``out``; return the summary.
+    """Run the ROS 1 node until the task ends; write ``out``; return the summary.
 
     ``argv`` carries ROS remappings (``from:=to``, ``__name:=``, ``__ns:=``, ``_param:=``).
     Raises :class:`~pushmpc.interfaces.TaskFailed` when the task fails (after stopping the
     robot and writing the outputs) and ``TimeoutError`` when no poses arrive.
     """
-    import rospy
-    from geometry_msgs.msg import PoseStamped, Twist
-    from nav_msgs.msg import Odometry
-    from nav_msgs.msg import Path as PathMsg
-    from std_msgs.msg import String
+    opt = options or ControllerOptions()
 
+    return control_loop(sc, out, lambda latest: _Ros1Node(latest, argv, opt, sc.controller.Ts),
+                        opt)
+
+
+def control_loop(sc: Scenario, out: Path, make_node: Callable[[PoseBuffer], ControllerNode],
+                 options: ControllerOptions | None = None) -> dict[str, Any]:
+    """The controller node's loop on any middleware (module docstring); write ``out``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose policy runs.
+    out : Path
+        Folder for ``summary.json``, the log and (with ``mcap``) ``run.mcap``.
+    make_node : callable
+        Builds the middleware's node on a :class:`PoseBuffer` its subscriptions fill; called
+        once the policy is ready.
+    options : ControllerOptions, optional
+        Timing and safety options.
+
+    Returns
+    -------
+    dict
+        The summary (also in ``out/summary.json``).
+
+    Raises
+    ------
+    TaskFailed
+        When the task fails (after stopping the robot and writing the outputs).
+    TimeoutError
+        When no poses arrive within ``start_timeout``.
+    """
     from pushmpc.io_mcap import predicted_poses
     from pushmpc.simulation import RunLogger, make_policy, make_task
     from pushmpc.task.executive import ManipulationSettings, ManipulationTask
@@ -143,28 +291,18 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
     else:
         n = round(sc.duration / Ts) + 1
 
-    rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
-    latest = _Latest()
-    cmd_pub = rospy.Publisher("/RosAria/cmd_vel", Twist, queue_size=10)
-    plan_pub = rospy.Publisher("~plan", PathMsg, queue_size=2)
-    ref_pub = rospy.Publisher("~reference", PathMsg, queue_size=1, latch=True)
-    refpose_pub = rospy.Publisher("~reference_pose", PoseStamped, queue_size=2)
-    objref_pub = rospy.Publisher("~object_reference", PoseStamped, queue_size=2)
-    status_pub = rospy.Publisher("~status", String, queue_size=10)
-    rospy.Subscriber("/RosAria/pose", Odometry, latest.on_odom, queue_size=10, tcp_nodelay=True)
-    rospy.Subscriber("/package/pose", PoseStamped, latest.on_package, queue_size=10,
-                     tcp_nodelay=True)
+    latest = PoseBuffer(time.time)
+    node = make_node(latest)
 
     def stop() -> None:
         try:
-            cmd_pub.publish(rm.twist(0.0, 0.0))
+            node.cmd(0.0, 0.0)
         except Exception:
             pass
 
     def status(state: str, **fields: Any) -> None:
-        status_pub.publish(String(data=json.dumps({"state": state, **fields})))
+        node.status(json.dumps({"state": state, **fields}))
 
-    rospy.on_shutdown(stop)
     old_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
     logger = RunLogger(sc.robot, sc.object)
     plans: list[tuple[float, NDArray[np.float64]]] = []
@@ -180,16 +318,16 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
         next_status = 0.0
         with latest.cond:
             while latest.odom is None or latest.package is None:
-                if rospy.is_shutdown():
+                if node.is_shutdown():
                     raise KeyboardInterrupt
                 if time.perf_counter() >= next_status:
                     status("waiting", odometry=latest.odom is not None,
                            package=latest.package is not None)
                     next_status = time.perf_counter() + 0.5
                 if time.perf_counter() > deadline:
-                    raise TimeoutError(f"no poses on {rospy.resolve_name('/RosAria/pose')} and "
-                                       f"{rospy.resolve_name('/package/pose')} within "
-                                       f"{opt.start_timeout:.0f} s")
+                    topics = node.describe()["topics"]
+                    raise TimeoutError(f"no poses on {topics['pose']} and {topics['package']} "
+                                       f"within {opt.start_timeout:.0f} s")
                 latest.cond.wait(0.05)
             tau0 = latest.odom[2]
         was_stale = False
@@ -199,12 +337,12 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
             tau = tau0 + k * Ts
             with latest.cond:
                 while True:
-                    now, wall = rospy.get_time(), time.perf_counter()
+                    now, wall = node.now(), time.perf_counter()
                     assert latest.odom is not None and latest.package is not None
                     fresh = min(latest.odom[2], latest.package[1]) >= tau - lead
                     if (fresh and now >= tau - lead) or now >= tau + max_wait:
                         break
-                    if rospy.is_shutdown():
+                    if node.is_shutdown():
                         raise KeyboardInterrupt
                     silent = wall - max(latest.odom[3], latest.package[2])
                     if silent > 2 * opt.stale_limit and wall - last_stop >= Ts:
@@ -229,7 +367,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
             meas = Measurement(t=k * Ts, robot_pose=pose, robot_velocity=vel, object_pose=obj)
             step: ControlStep = policy.step(meas)
             last = step.done or k == n - 1
-            cmd_pub.publish(rm.twist(0.0, 0.0) if last else rm.twist(*step.command))
+            node.cmd(*((0.0, 0.0) if last else step.command))
             sent.append(time.perf_counter())
             latency.append(time.perf_counter() - o_wall)
             logger.record(meas, step)
@@ -239,7 +377,7 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
                 poses = predicted_poses(pose, step.command, step.plan.inputs, Ts,
                                         sc.robot.max_speed, sc.robot.max_turn_rate)
                 plans.append((meas.t, poses))
-                plan_pub.publish(rm.path(stamp, poses, opt.frame, Ts))
+                node.plan(stamp, poses)
             ref = _ltv(policy).reference
             if id(ref) != ref_id:
                 ref_id = id(ref)
@@ -247,10 +385,10 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
                 ts = meas.t + Ts * np.arange(max(2, min(4000, math.ceil((t_end - meas.t) / Ts)
                                                         + 1)))
                 xi, _ = ref.robot(ts)
-                ref_pub.publish(rm.path(stamp, xi[:, :3], opt.frame, Ts))
-            refpose_pub.publish(rm.pose_stamped(stamp, step.reference[:3], opt.frame))
+                node.reference(stamp, xi[:, :3])
+            node.reference_pose(stamp, step.reference[:3])
             if step.object_reference is not None and np.all(np.isfinite(step.object_reference)):
-                objref_pub.publish(rm.pose_stamped(stamp, step.object_reference, opt.frame))
+                node.object_reference(stamp, step.object_reference)
             status("done" if last else "running", t=meas.t, status=step.status.value,
                    phase=step.phase or "push1", error=[float(e) for e in step.error])
             if step.done:
@@ -270,15 +408,11 @@ def run_controller(sc: Scenario, out: Path, argv: list[str],
                       "max_cmd_gap_s": float(np.diff(sent).max()) if len(sent) > 1 else None,
                       "p99_cmd_gap_s": (float(np.percentile(np.diff(sent), 99))
                                         if len(sent) > 1 else None),
-                      "use_sim_time": bool(rospy.get_param("/use_sim_time", False)),
-                      "node": rospy.get_name(),
-                      "topics": {"cmd_vel": cmd_pub.resolved_name,
-                                 "pose": rospy.resolve_name("/RosAria/pose"),
-                                 "package": rospy.resolve_name("/package/pose"),
-                                 "plan": plan_pub.resolved_name},
+                      "use_sim_time": bool(node.use_sim_time),
+                      **node.describe(),
                       "error": None if error is None else f"{type(error).__name__}: {error}"},
                      opt, time.perf_counter() - wall0)
-    rospy.signal_shutdown("pushmpc: done" if error is None else "pushmpc: error")
+    node.close(error is None)
     if error is not None:
         raise error
     return summary

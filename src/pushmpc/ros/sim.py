@@ -28,9 +28,10 @@ import json
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -39,7 +40,8 @@ from pushmpc.model.robot import wrap_angle
 from pushmpc.ros import messages as rm
 from pushmpc.scenario import Scenario
 
-__all__ = ["SIM_LOG_COLUMNS", "SimOptions", "run_sim", "true_errors"]
+__all__ = ["SIM_LOG_COLUMNS", "Command", "SimNode", "SimOptions", "run_sim", "sim_loop",
+           "true_errors"]
 
 SIM_LOG_COLUMNS = ("t", "robot_x", "robot_y", "robot_theta", "robot_v", "robot_omega", "obj_x",
                    "obj_y", "obj_theta", "cmd_v", "cmd_omega", "cmd_new", "cmd_age")
@@ -68,6 +70,8 @@ class SimOptions:
     frame: str = "odom"
     child_frame: str = "base_link"
     node_name: str = "pushmpc_sim"
+    use_sim_time: bool = False
+    """Publish ``/clock`` also at ``rate = 1``."""
 
 
 def true_errors(sc: Scenario, t: float, object_pose: np.ndarray) -> dict[str, Any]:
@@ -84,7 +88,10 @@ def true_errors(sc: Scenario, t: float, object_pose: np.ndarray) -> dict[str, An
             "target_pose": [float(x) for x in target]}
 
 
-class _Command:
+class Command:
+    """The latest ``/RosAria/cmd_vel``, its simulated arrival time and count (``on_cmd`` is the
+    subscription's callback: any message with ``linear.x`` and ``angular.z``)."""
+
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.value: tuple[float, float] | None = None
@@ -101,20 +108,127 @@ class _Command:
             self.arrivals.append(time.perf_counter())
 
 
-def _set_sim_time(on: bool) -> None:
-    import rosgraph
+class SimNode(Protocol):
+    """What the simulator's loop needs from a middleware (ROS 1: :class:`_Ros1SimNode`; ROS 2
+    over DDS: :class:`pushmpc.ros.ros2.Ros2SimNode`). Its ``/RosAria/cmd_vel`` subscription
+    calls ``on_cmd`` of the :class:`Command` it was built with; stamps are ROS time [s]."""
 
-    rosgraph.Master("/pushmpc_sim_setup").setParam("/use_sim_time", on)
+    def odometry(self, stamp: float, pose: np.ndarray, velocity: np.ndarray) -> None:
+        """Publish the robot's pose and velocity on ``/RosAria/pose``."""
+        ...
+
+    def package(self, stamp: float, pose: np.ndarray) -> None:
+        """Publish the package's pose on ``/package/pose``."""
+        ...
+
+    def clock(self, t: float) -> None:
+        """Publish ``/clock`` = ``t`` (nothing when not on simulated time)."""
+        ...
+
+    def connected(self) -> bool:
+        """Whether a controller subscribes both poses and publishes commands."""
+        ...
+
+    def controller_present(self) -> bool:
+        """Whether a controller still publishes commands."""
+        ...
+
+    def controller_done(self) -> bool:
+        """Whether the controller reported that its task ended (``False`` if it cannot say)."""
+        ...
+
+    def describe(self) -> dict[str, Any]:
+        """``{"pose", "package", "cmd_vel"}``: the topics' resolved names."""
+        ...
+
+    def close(self) -> None:
+        """End the node."""
+        ...
+
+
+class _Ros1SimNode:
+    """The simulator's topics on rospy (module docstring)."""
+
+    def __init__(self, cmd: Command, argv: list[str], opt: SimOptions, sim_time: bool) -> None:
+        import rosgraph
+        import rospy
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+
+        rosgraph.Master("/pushmpc_sim_setup").setParam("/use_sim_time", sim_time)
+        rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
+        self._rospy, self._Clock, self._opt = rospy, Clock, opt
+        self.pose_pub = rospy.Publisher("/RosAria/pose", Odometry, queue_size=10,
+                                        tcp_nodelay=True)
+        self.pkg_pub = rospy.Publisher("/package/pose", PoseStamped, queue_size=10,
+                                       tcp_nodelay=True)
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if sim_time else None
+        self.cmd_sub = rospy.Subscriber("/RosAria/cmd_vel", Twist, cmd.on_cmd, queue_size=10,
+                                        tcp_nodelay=True)
+
+    def odometry(self, stamp: float, pose: np.ndarray, velocity: np.ndarray) -> None:
+        self.pose_pub.publish(rm.odometry(stamp, pose, velocity, self._opt.frame,
+                                          self._opt.child_frame))
+
+    def package(self, stamp: float, pose: np.ndarray) -> None:
+        self.pkg_pub.publish(rm.pose_stamped(stamp, pose, self._opt.frame))
+
+    def clock(self, t: float) -> None:
+        if self.clock_pub is not None:
+            self.clock_pub.publish(self._Clock(clock=self._rospy.Time.from_sec(t)))
+
+    def connected(self) -> bool:
+        return (self.pose_pub.get_num_connections() > 0
+                and self.pkg_pub.get_num_connections() > 0
+                and self.cmd_sub.get_num_connections() > 0)
+
+    def controller_present(self) -> bool:
+        return bool(self.cmd_sub.get_num_connections() > 0)
+
+    def controller_done(self) -> bool:
+        return False
+
+    def describe(self) -> dict[str, Any]:
+        return {"pose": self.pose_pub.resolved_name, "package": self.pkg_pub.resolved_name,
+                "cmd_vel": self.cmd_sub.resolved_name}
+
+    def close(self) -> None:
+        self._rospy.signal_shutdown("pushmpc_sim: done")
 
 
 def run_sim(sc: Scenario, out: Path, argv: list[str],
             options: SimOptions | None = None) -> dict[str, Any]:
-    """Run the simulator node; write ``out``; return the summary."""
-    import rospy
-    from geometry_msgs.msg import PoseStamped, Twist
-    from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
+    """Run the ROS 1 simulator node; write ``out``; return the summary."""
+    opt = options or SimOptions()
+    return sim_loop(sc, out, lambda cmd, sim_time: _Ros1SimNode(cmd, argv, opt, sim_time), opt)
 
+
+def sim_loop(sc: Scenario, out: Path, make_node: Callable[[Command, bool], SimNode],
+             options: SimOptions | None = None) -> dict[str, Any]:
+    """The simulator's loop on any middleware (module docstring); write ``out``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose plant runs.
+    out : Path
+        Folder for ``summary.json`` and ``sim_log.csv``.
+    make_node : callable
+        ``make_node(command, use_sim_time)`` builds the middleware's node.
+    options : SimOptions, optional
+        Rate, plant, duration and timeouts.
+
+    Returns
+    -------
+    dict
+        The summary (also in ``out/summary.json``).
+
+    Raises
+    ------
+    TimeoutError
+        When no controller connects within ``connect_timeout``.
+    """
     from pushmpc.simulation import make_plant
 
     opt = options or SimOptions()
@@ -125,29 +239,21 @@ def run_sim(sc: Scenario, out: Path, argv: list[str],
     Ts = sc.controller.Ts
     duration = sc.duration if opt.duration is None else opt.duration
     n_steps = round(duration / Ts)
-    sim_time = opt.rate != 1.0
-    _set_sim_time(sim_time)
-    rospy.init_node(opt.node_name, argv=["pushmpc", *argv], disable_signals=True)
-    cmd = _Command()
-    pose_pub = rospy.Publisher("/RosAria/pose", Odometry, queue_size=10, tcp_nodelay=True)
-    pkg_pub = rospy.Publisher("/package/pose", PoseStamped, queue_size=10, tcp_nodelay=True)
-    clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if sim_time else None
-    cmd_sub = rospy.Subscriber("/RosAria/cmd_vel", Twist, cmd.on_cmd, queue_size=10,
-                               tcp_nodelay=True)
+    sim_time = opt.rate != 1.0 or opt.use_sim_time
+    cmd = Command()
+    node = make_node(cmd, sim_time)
     T0 = 1.0 if sim_time else time.time()
 
     def clock(t: float) -> None:
         cmd.now = t - T0
-        if clock_pub is not None:
-            clock_pub.publish(Clock(clock=rospy.Time.from_sec(t)))
+        node.clock(t)
 
     def publish(m: Measurement) -> float:
         """Publish both poses; return the wall time at which publishing began."""
         began = time.perf_counter()
         stamp = T0 + m.t
-        pose_pub.publish(rm.odometry(stamp, m.robot_pose, m.robot_velocity, opt.frame,
-                                     opt.child_frame))
-        pkg_pub.publish(rm.pose_stamped(stamp, m.object_pose, opt.frame))
+        node.odometry(stamp, m.robot_pose, m.robot_velocity)
+        node.package(stamp, m.object_pose)
         return began
 
     rows: list[tuple[Any, ...]] = []
@@ -157,11 +263,10 @@ def run_sim(sc: Scenario, out: Path, argv: list[str],
     with make_plant(sc) as plant:
         try:
             deadline = time.perf_counter() + opt.connect_timeout
-            while (pose_pub.get_num_connections() == 0 or pkg_pub.get_num_connections() == 0
-                   or cmd_sub.get_num_connections() == 0):
+            while not node.connected():
                 if time.perf_counter() > deadline:
                     raise TimeoutError(f"no controller connected to "
-                                       f"{pose_pub.resolved_name} within "
+                                       f"{node.describe()['pose']} within "
                                        f"{opt.connect_timeout:.0f} s")
                 clock(T0)
                 time.sleep(0.05)
@@ -179,6 +284,8 @@ def run_sim(sc: Scenario, out: Path, argv: list[str],
             dt_wall = Ts / sub / opt.rate
             wall_next = time.time()
             for k in range(n_steps):
+                if node.controller_done():
+                    break
                 for j in range(1, sub + 1):
                     wall_next += dt_wall
                     pause = wall_next - time.time()
@@ -203,28 +310,28 @@ def run_sim(sc: Scenario, out: Path, argv: list[str],
                              *meas.object_pose.tolist(), *value, new, age))
                 published.append(publish(meas))
             end = time.perf_counter() + opt.linger
-            t_end = T0 + n_steps * Ts
-            while cmd_sub.get_num_connections() > 0 and time.perf_counter() < end:
+            t_end = T0 + (len(rows) - 1) * Ts
+            while (node.controller_present() and not node.controller_done()
+                   and time.perf_counter() < end):
                 t_end += Ts / max(sub, 1)
                 clock(t_end)
                 time.sleep(dt_wall)
         finally:
             wall = time.perf_counter() - wall0
-            rospy.signal_shutdown("pushmpc_sim: done")
+            node.close()
     final = rows[-1]
     obj = np.array(final[6:9], dtype=float)
     lat = _latencies(published[:-1], cmd.arrivals)
     summary: dict[str, Any] = {
         "scenario": sc.name, "plant": sc.plant, "rate": opt.rate, "use_sim_time": sim_time,
-        "duration_s": float(final[0]), "steps": n_steps,
+        "duration_s": float(final[0]), "steps": len(rows) - 1,
         **true_errors(sc, float(final[0]), obj),
         "final_object_pose": [float(x) for x in obj],
         "final_robot_pose": [float(x) for x in final[1:4]],
         "commands_received": cmd.count, "periods_without_new_command": late,
         "command_timeouts": timeouts, "overruns": overruns,
         "pose_to_cmd_latency_ms": lat, "wall_time_s": wall,
-        "topics": {"pose": pose_pub.resolved_name, "package": pkg_pub.resolved_name,
-                   "cmd_vel": cmd_sub.resolved_name},
+        "topics": node.describe(),
     }
     out.mkdir(parents=True, exist_ok=True)
     from pushmpc.experiments.io import json_safe
