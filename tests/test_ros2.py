@@ -323,7 +323,7 @@ def _start(args: list[str], out: Path) -> subprocess.Popen:
                PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1")
     return subprocess.Popen([sys.executable, "-m", "pushmpc.cli", "ros2", *args], env=env,
                             stdout=out.open("wb"), stderr=subprocess.STDOUT,
-                            start_new_session=True)
+                            process_group=0)
 
 
 @pytest.fixture
@@ -344,10 +344,12 @@ def _wait(proc: subprocess.Popen, timeout: float, log: Path) -> int:
 
 
 def test_sim_and_controller_drive_a_line_to_one_centimetre(tmp_path, nodes, observer):
+    """The 8 s line at 5 × real time on /clock; the simulator, told to run 30 s, ends when the
+    controller reports done."""
     scen = scenario(tmp_path, 8.0, 0.9)
     t0 = time.perf_counter()
-    nodes.append(_start(["sim", str(scen), "--out", str(tmp_path / "sim"), "--rate", "5"],
-                        tmp_path / "sim.txt"))
+    nodes.append(_start(["sim", str(scen), "--out", str(tmp_path / "sim"), "--rate", "5",
+                         "--duration", "30"], tmp_path / "sim.txt"))
     nodes.append(_start(["run", str(scen), "--out", str(tmp_path / "ctl"), "--mcap",
                          "--ros-args", "-p", "use_sim_time:=true"], tmp_path / "ctl.txt"))
     sim, ctl = nodes
@@ -362,7 +364,7 @@ def test_sim_and_controller_drive_a_line_to_one_centimetre(tmp_path, nodes, obse
           f"periods without a new command: {s['periods_without_new_command']}")
     assert s["use_sim_time"] and c["ros"]["use_sim_time"]
     assert c["ros"]["middleware"].startswith("ros2") and c["ros"]["domain_id"] == DOMAIN
-    assert s["steps"] == 80 and s["duration_s"] == pytest.approx(8.0)
+    assert s["steps"] == 80 and s["duration_s"] == pytest.approx(8.0)  # not 30 s: done
     assert s["final_position_error_m"] <= 0.01  # the true error, from the plant
     assert c["final_position_error_m"] == pytest.approx(s["final_position_error_m"], abs=1e-9)
     assert s["commands_received"] >= 80 and c["ros"]["stale_ticks"] == 0

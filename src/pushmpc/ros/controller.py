@@ -1,5 +1,9 @@
 """``pushmpc ros run``: the scenario's policy as a ROS 1 node on RosAria's topics.
 
+The loop (:func:`control_loop`) talks to the middleware through a :class:`ControllerNode`:
+rospy here (:class:`_Ros1Node`), DDS for ``pushmpc ros2 run`` (:mod:`pushmpc.ros.ros2`); the
+timing, the safety stops and the outputs below are the loop's, the same on both.
+
 Topics (all remappable with ``name:=new``; ``~`` is the node's namespace, ``/pushmpc`` by
 default):
 

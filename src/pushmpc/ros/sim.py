@@ -4,7 +4,8 @@ The node publishes ``/RosAria/pose`` (nav_msgs/Odometry, ``odom`` → ``base_lin
 ``/package/pose`` (geometry_msgs/PoseStamped) every control period and applies the latest
 ``/RosAria/cmd_vel`` (geometry_msgs/Twist) to the plant; like RosAria it stops the robot when no
 command has come for ``cmd_timeout`` (0.6 s, RosAria's default). All topic names are
-remappable. The whole loop then runs through a ROS master, as in the paper's simulation.
+remappable. The whole loop then runs through a ROS master, as in the paper's simulation. The
+loop (:func:`sim_loop`) is the same for ``pushmpc ros2 sim`` (:mod:`pushmpc.ros.ros2`).
 
 Timing. At ``t_k`` the node publishes the measurement of ``t_k``; at ``t_{k+1}`` it steps the
 plant over ``[t_k, t_{k+1})`` with the last command received (a command that arrives during
@@ -17,8 +18,10 @@ and publishes the next measurement. Stamps are ``T_0 + k T_s``.
   plant step that takes longer than its share slows the clock rather than the physics.
 
 The simulator waits until a controller has subscribed to both poses and publishes commands,
-runs ``duration`` of simulated time, then writes ``summary.json`` with the **true** final errors
-(the plant's state against the reference, or the goal) and ``sim_log.csv``.
+runs ``duration`` of simulated time (or until the controller reports ``done``, where the node
+can tell: :meth:`SimNode.controller_done`, ROS 2 only), then writes ``summary.json`` with the
+**true** final errors (the plant's state against the reference, or the goal) and
+``sim_log.csv``.
 """
 
 from __future__ import annotations
@@ -284,8 +287,6 @@ def sim_loop(sc: Scenario, out: Path, make_node: Callable[[Command, bool], SimNo
             dt_wall = Ts / sub / opt.rate
             wall_next = time.time()
             for k in range(n_steps):
-                if node.controller_done():
-                    break
                 for j in range(1, sub + 1):
                     wall_next += dt_wall
                     pause = wall_next - time.time()
@@ -296,6 +297,8 @@ def sim_loop(sc: Scenario, out: Path, make_node: Callable[[Command, bool], SimNo
                     elif pause < -Ts:
                         overruns += 1
                     clock(T0 + k * Ts + j * Ts / sub)
+                if node.controller_done():  # it answered the last measurement with "done"
+                    break
                 with cmd.lock:
                     value, c_time, n_cmd = cmd.value, cmd.sim_time, cmd.count
                 new = n_cmd > n_cmd_before
