@@ -233,6 +233,8 @@ def to_dict(sc: Scenario) -> dict[str, Any]:
     d = plain(dataclasses.asdict(sc))
     if sc.task.goal is not None:
         d["task"].pop("segments", None)
+    else:
+        d.pop("planner", None)  # a path task refuses [planner] (its defaults are implied)
     # the structured fields, in the document's own form (tested in their own files)
     d.pop("true_object", None)
     if sc.true_object:
