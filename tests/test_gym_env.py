@@ -177,3 +177,23 @@ def test_truncated_by_the_time_limit_with_success():
 def test_goal_tasks_are_refused():
     with pytest.raises(ScenarioError, match=r"task\.goal"):
         PushEnv({"task": {"goal": [1.0, 0.0, 0.0]}})
+
+
+def test_observation_is_the_same_in_a_rotated_room():
+    """The observation is formed in the robot's and the reference's frames: the same task
+    started at heading 0.9 rad (the whole problem rotated about the start) gives the same
+    observations step by step, the package's error 0.08 m to the left in the reference's frame
+    (in world axes it would be (−0.063, 0.050))."""
+    rotated = {**SHORT, "task": {**SHORT["task"], "start": [0.3, -0.2, 0.9]}}
+    envs = [PushEnv(scenario_from_dict(d), uncertainty=Uncertainty.none())
+            for d in (SHORT, rotated)]
+    obs = [env.reset()[0] for env in envs]
+    o = dict(zip(OBS_NAMES, obs[1], strict=True))
+    assert o["obj_err_x"] == pytest.approx(0.0, abs=1e-12)
+    assert o["obj_err_y"] == pytest.approx(0.08, abs=1e-12)
+    np.testing.assert_allclose(obs[1], obs[0], atol=1e-12)
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        a = rng.uniform(-0.6, 0.6, 2)
+        obs = [env.step(a)[0] for env in envs]
+        np.testing.assert_allclose(obs[1], obs[0], atol=1e-8)

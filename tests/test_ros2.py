@@ -384,8 +384,12 @@ def test_sim_and_controller_drive_a_line_to_one_centimetre(tmp_path, nodes, obse
     assert wall <= 60
 
 
+@pytest.mark.parametrize("frozen", ["both", "package_stamp"])
 def test_stale_poses_stop_the_robot_within_half_a_second(tmp_path, nodes, observer,
-                                                         participant):
+                                                         participant, frozen):
+    """Both publishers stop, or only the package's stamp freezes while both keep arriving
+    (a tracker re-sending its last pose): the older stamp decides, so either way the robot
+    gets a zero Twist once that pose is 0.5 s old."""
     from cyclonedds.pub import DataWriter
 
     dp, made = participant
@@ -404,14 +408,16 @@ def test_stale_poses_stop_the_robot_within_half_a_second(tmp_path, nodes, observ
         assert time.perf_counter() < end and ctl.poll() is None, (tmp_path / "ctl.txt").read_text()
         time.sleep(0.05)
 
-    def publish_for(seconds: float, until_cmd: bool = False) -> float:
+    def publish_for(seconds: float, until_cmd: bool = False,
+                    package_stamp: float | None = None) -> float:
         stop = time.perf_counter() + seconds
         last = 0.0
         while time.perf_counter() < stop or (until_cmd and not observer.since(t_a)):
             assert time.perf_counter() < end, "no command came back"
             now = time.time()
             odom.write(dds.odometry(now, robot, (0.0, 0.0), "odom", "base_link"))
-            pkg.write(dds.pose_stamped(now, obj, "odom"))
+            pkg.write(dds.pose_stamped(now if package_stamp is None else package_stamp, obj,
+                                       "odom"))
             last = time.perf_counter()
             time.sleep(0.05)
         return last
@@ -424,7 +430,10 @@ def test_stale_poses_stop_the_robot_within_half_a_second(tmp_path, nodes, observ
     running = observer.since(t_run)
     print(f"first command {(t_run - t_a) * 1e3:.0f} ms after the first pose")
     assert len(running) >= 10 and any(abs(v) > 0 for _, v, _ in running)
-    time.sleep(1.5)
+    if frozen == "both":
+        time.sleep(1.5)
+    else:  # the package's stamp stays at the last fresh one; both topics keep arriving
+        publish_for(1.5, package_stamp=time.time() - (time.perf_counter() - last))
     after = [(tt - last, v, w) for tt, v, w in observer.since(last)]
     early = [v for dt, v, _ in after if dt < 0.4]
     zero = [dt for dt, v, w in after if (v, w) == (0.0, 0.0)]
