@@ -59,7 +59,7 @@ __all__ = ["SearchOutcome", "best_first", "search_region"]  # two from search_no
 _BATCH = 8
 _PRE_PER_FACE = 30
 _PRE_CHECKS = 40
-_PRE_RADIUS = 3.0
+_PRE_RADIUS = 2.5
 _CONNECT = 6
 FACE_LIST = tuple(FACES)
 
@@ -117,7 +117,7 @@ class _Search:
     def _pre_goal(self) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                  NDArray[np.int64]]:
         """Pre-goal poses: poses of a lattice around the goal (0.2 m, 16 headings, within
-        3 m) from which a Dubins push on a face reaches the goal clear of walls and obstacles
+        2.5 m) from which a Dubins push on a face reaches the goal clear of walls and obstacles
         (the cheapest verified ones, at most 30 a face), with that push's time and the face's
         index. They guide the search (:meth:`_two_level`) and are the targets of its
         two-push completions (:meth:`connect`)."""
