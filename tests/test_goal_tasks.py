@@ -400,3 +400,26 @@ def test_a_failed_switch_is_not_planned_again_from_the_same_cell(monkeypatch) ->
     assert keys and len(keys) == len(set(keys))
     assert out.repositionings_planned == len(keys) == out.repositionings_failed
     assert out.repositionings_skipped > 0
+
+
+def test_a_goal_on_the_pre_goal_lattice_plans() -> None:
+    """(2.1, 1.1, 0) in a room whose corner is at the origin lies on the search's 0.2 m /
+    16-heading lattice of pre-goal poses: the lattice pose on the goal needs no push and is
+    left out (it used to end in "internal: an empty push")."""
+    pl = planner(Workspace(bounds=(0.0, 0.0, 3.0, 3.0)))
+    plan = pl.plan((1.0, 1.0, 0.0), (2.1, 1.1, 0.0))
+    assert ends_at(plan, (2.1, 1.1, 0.0))
+
+
+def test_a_package_pinned_by_a_wall_is_a_search_limit_not_impossible() -> None:
+    """The package 4 cm (beyond the clearance) from the bottom wall, turned so that only the
+    face away from the wall has room for the robot: a 1 cm push fits (so the diagnosis does
+    not call it impossible), the planner's shortest pushes (0.1 m, 10°) do not — the error
+    says so, with kind "exhausted" and the lengths."""
+    ws = Workspace(bounds=(0.0, 0.0, 3.0, 3.0))
+    start = (1.5, 0.15 + ws.clearance + 0.04, 0.5 * math.pi)
+    with pytest.raises(PlanningError) as info:
+        planner(ws).plan(start, (1.5, 1.5, 0.5 * math.pi))
+    e = info.value
+    assert e.kind == "exhausted" and "impossible" not in str(e)
+    assert "straights from 0.1 m" in str(e) and "\n" not in str(e)

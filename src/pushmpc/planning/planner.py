@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pushmpc.planning.diagnose import diagnose
 from pushmpc.planning.errors import PlanningError, _wrap, fmt_pose
+from pushmpc.planning.primitives import ARC_ANGLES, STRAIGHTS
 from pushmpc.planning.problem import (
     PLAN_MODES,
     PushProblem,
@@ -102,8 +103,13 @@ class PushPlanner(PushProblem):
             return out.plan
         tried = np.array(out.tried) if out.tried else None
         if out.root_moves == 0:
-            raise PlanningError("impossible: no push on any face fits the room from the start "
-                                f"{fmt_pose(s, 3)}", kind="impossible", tried=tried)
+            # the diagnosis found a 1 cm push that fits, so this is the search's limit, not a
+            # proof: its shortest pushes are STRAIGHTS[0] and ARC_ANGLES[0]
+            raise PlanningError(f"no plan: from the start {fmt_pose(s, 3)} none of the "
+                                f"planner's pushes (straights from {STRAIGHTS[0]:g} m, arcs "
+                                f"from {ARC_ANGLES[0]:g}°) fits the room on any face, only "
+                                "shorter ones; give the package more room", kind="exhausted",
+                                tried=tried)
         what = (f"{out.expansions} states expanded, {out.repositionings_planned} "
                 f"repositionings planned ({out.repositionings_failed} blocked)")
         if out.stopped == "budget":

@@ -140,7 +140,8 @@ class _Search:
             lengths, pieces = self.fitting_words(Q, f)
             w = np.argmin(lengths, axis=1)
             L = lengths[np.arange(Q.shape[0]), w]
-            order = [k for k in np.argsort(L) if math.isfinite(L[k])]
+            # (a lattice pose on the goal itself needs no push: not a pre-goal pose)
+            order = [k for k in np.argsort(L) if math.isfinite(L[k]) and L[k] > 1e-9]
             kept = 0
             for k in order[:_PRE_CHECKS]:
                 action = pl.faces[f].action(Q[k], int(w[k]), pieces[k, w[k]])
