@@ -118,6 +118,11 @@ def test_bench_json(capsys):
     # 20 closed-loop steps, the first 5 dropped as warm-up; every QP solved
     assert all(r["steps"] == 16 and r["qp_failures"] == 0 for r in rows)
     assert all(r["iterations_median"] >= 1 for r in rows)
+    # it times what a user's run uses: the controller's default backend, unless --solver
+    from pushmpc.control.settings import MPCSettings
+    assert all(r["solver"] == MPCSettings().solver == "riccati" for r in rows)
+    assert main(["bench", "--horizons", "5", "--steps", "10", "--json", "--solver", "piqp"]) == 0
+    assert [r["solver"] for r in json.loads(capsys.readouterr().out)] == ["piqp"]
 
 
 def test_console_script_entry_point(tmp_path, scenario):

@@ -275,6 +275,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(strict_json(rows), indent=2, allow_nan=False))
     else:
+        print(f"solver: {rows[0]['solver']}")
         print(f"{'p':>4} {'median ms':>10} {'p99 ms':>8} {'solve median ms':>16} {'iters':>6}")
         for r in rows:
             print(f"{r['horizon']:>4} {r['median_ms']:>10.3f} {r['p99_ms']:>8.3f} "
@@ -352,7 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--horizons", default="5,10,20,40,80",
                    help=f"comma-separated horizons in [{BENCH_HORIZONS[0]}, "
                    f"{BENCH_HORIZONS[1]}]")
-    b.add_argument("--solver", choices=QP_SOLVERS, default="piqp")
+    b.add_argument("--solver", choices=QP_SOLVERS, default=None,
+                   help="the QP backend to time (default: the controller's default, "
+                   "controller.solver)")
     b.add_argument("--steps", default="200", help=f"closed-loop steps per horizon, in "
                    f"[{BENCH_STEPS[0]}, {BENCH_STEPS[1]}] (the first 5 are not timed)")
     b.add_argument("--json", action="store_true")

@@ -19,15 +19,19 @@ from pushmpc.scenario import Scenario, scenario_from_dict
 __all__ = ["bench_horizons", "bench_scenario", "machine_info"]
 
 
-def bench_scenario(horizon: int, solver: str = "piqp", steps: int = 200,
+def bench_scenario(horizon: int, solver: str | None = None, steps: int = 200,
                    constraint: bool = True) -> Scenario:
-    """The straight-line pushing scenario used for timing."""
+    """The straight-line pushing scenario used for timing (``solver`` None: the controller's
+    default backend)."""
+    ctl: dict[str, Any] = {"horizon": horizon, "pushing_constraint": constraint}
+    if solver is not None:
+        ctl["solver"] = solver
     return scenario_from_dict({
         "name": f"bench-p{horizon}",
         "duration": steps * 0.1,
         "task": {"speed": 0.15, "initial_error": [0.0, 0.2, 0.0, 0.0, 0.0],
                  "segments": [{"kind": "line", "length": 6.0}]},
-        "controller": {"horizon": horizon, "solver": solver, "pushing_constraint": constraint},
+        "controller": ctl,
     })
 
 
@@ -46,9 +50,10 @@ def machine_info() -> dict[str, Any]:
             "python": platform.python_version()}
 
 
-def bench_horizons(horizons: list[int], solver: str = "piqp", steps: int = 200,
+def bench_horizons(horizons: list[int], solver: str | None = None, steps: int = 200,
                    constraint: bool = True) -> list[dict[str, Any]]:
-    """Median and p99 controller step time per horizon [ms], with BLAS pinned to one thread."""
+    """Median and p99 controller step time per horizon [ms], with BLAS pinned to one thread
+    (``solver`` None: the controller's default backend, as a user's run has it)."""
     from threadpoolctl import threadpool_limits
 
     from pushmpc.simulation import simulate
@@ -56,11 +61,12 @@ def bench_horizons(horizons: list[int], solver: str = "piqp", steps: int = 200,
     rows = []
     with threadpool_limits(1):
         for p in horizons:
-            res = simulate(bench_scenario(p, solver, steps, constraint))
+            sc = bench_scenario(p, solver, steps, constraint)
+            res = simulate(sc)
             st = res.log["step_time"][5:] * 1e3  # skip warm-up steps
             so = res.log["solve_time"][5:] * 1e3
             rows.append({
-                "horizon": p, "solver": solver, "median_ms": float(np.median(st)),
+                "horizon": p, "solver": sc.controller.solver, "median_ms": float(np.median(st)),
                 "p99_ms": float(np.percentile(st, 99)), "solve_median_ms": float(np.median(so)),
                 "iterations_median": float(np.median(res.log["iterations"])),
                 "qp_failures": res.summary["qp_failures"], "steps": len(st), **machine_info(),
