@@ -135,6 +135,27 @@ def test_scenario_is_frozen() -> None:
     assert sc2.duration == 5.0 and sc.duration == 30.0
 
 
+def test_with_validates_as_loading_does() -> None:
+    # The same one-line error as the value in a file (#21): a negative duration was accepted
+    # and only failed later, as a TaskTimeoutError of the path task.
+    sc = scenario_from_dict(_minimal())
+    with pytest.raises(ScenarioError) as in_file:
+        scenario_from_dict({**_minimal(), "duration": -5.0})
+    with pytest.raises(ScenarioError) as in_with:
+        sc.with_(duration=-5.0)
+    assert str(in_with.value) == str(in_file.value)
+    assert str(in_with.value).startswith("duration: -5.0 is out of range")
+    with pytest.raises(ScenarioError, match=r"^controller\.horizon: 1 is out of range"):
+        sc.with_(controller=dataclasses.replace(sc.controller, horizon=1))
+    with pytest.raises(ScenarioError, match=r"^true_object\.mass: -1\.0 is out of range"):
+        sc.with_(true_object=(("mass", -1.0),))
+    with pytest.raises(ScenarioError, match=r"^disturbances\[0\]\.time: .* after the end"):
+        shove = {"time": 4.0, "object_shift": [0.01, 0.0, 0.0]}
+        scenario_from_dict({**_minimal(), "disturbances": [shove]}).with_(duration=2.0)
+    ok = sc.with_(duration=2.0, seed=7, true_object=(("mass", 3.0),))
+    assert (ok.duration, ok.seed, ok.plant_object.mass) == (2.0, 7, 3.0)
+
+
 def test_input_dict_not_mutated() -> None:
     data = _minimal()
     scenario_from_dict(data)

@@ -16,7 +16,7 @@ import stat
 import sys
 import tomllib
 import types
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
@@ -122,8 +122,17 @@ class Scenario:
     :class:`~pushmpc.planning.SearchSettings` declared with ``param()`` are settable."""
 
     def with_(self, **changes: Any) -> Scenario:
-        """A copy with top-level fields replaced (``dataclasses.replace``)."""
-        return replace(self, **changes)
+        """A copy with top-level fields replaced (``dataclasses.replace``), validated as a
+        scenario file is: a bad value raises the one-line :class:`ScenarioError` that the same
+        value in a file would (``duration: -5.0 is out of range, ...``)."""
+        sc = replace(self, **changes)
+        raw = {name: _raw(getattr(sc, name)) for name in changes}
+        if "true_object" in changes:  # [true_object] is validated merged into [object]
+            raw["true_object"] = dict(raw["true_object"])
+            raw.setdefault("object", _raw(sc.object))
+        _build(Scenario, raw, "")
+        check_scenario(sc)
+        return sc
 
 
 _PATH_TASK_PLANNER = ("planner: the push planner applies to goal tasks (task.goal); a path "
@@ -299,6 +308,30 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         if isinstance(exc, PlanningError) and prefix and not msg.startswith(prefix + "."):
             msg = f"{prefix}.{msg}"  # SearchSettings says "time_budget_s: ..."
         raise ScenarioError(msg) from None
+
+
+def _raw(value: Any) -> Any:
+    """A built value in the form a scenario file gives it, for :func:`_build` to validate
+    again: a settings dataclass as a table of its ``param()`` fields that differ from their
+    default, a room as its ``[workspace]`` table, tuples as lists."""
+    if isinstance(value, Workspace):
+        table: dict[str, Any] = {"clearance": value.clearance,
+                                 "obstacles": [{"polygon": _raw(p)} for p in value.obstacles]}
+        if value.bounds is not None:
+            table["bounds"] = _raw(value.bounds)
+        return table
+    if is_dataclass(value) and not isinstance(value, type):
+        table = {}
+        for f in fields(value):
+            v = getattr(value, f.name)
+            if not f.metadata or (f.default is not MISSING and v == f.default) or (
+                    f.default_factory is not MISSING and v == f.default_factory()):
+                continue
+            table[f.name] = _raw(v)
+        return table
+    if isinstance(value, tuple | list):
+        return [_raw(v) for v in value]
+    return value
 
 
 def _as_true_object(message: str) -> str:
