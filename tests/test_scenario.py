@@ -252,6 +252,31 @@ def test_bad_choice_lists_allowed_values(path: str, value: str, allowed: list[st
         assert a in msg
 
 
+def test_registered_plant_is_a_scenario_plant(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A plant added with pushmpc.register_plant is a scenario's plant (#21); the registry is
+    # restored after the test.
+    import pushmpc
+    from pushmpc import plants
+    from pushmpc.plants.quasistatic import QuasiStaticPlant
+    from pushmpc.simulation import make_plant
+
+    monkeypatch.setattr(plants, "_REGISTRY", dict(plants._REGISTRY))
+    made: list[QuasiStaticPlant] = []
+
+    def factory(*args, **kwargs) -> QuasiStaticPlant:
+        made.append(QuasiStaticPlant(*args, **kwargs))
+        return made[-1]
+
+    pushmpc.register_plant("mine", factory)
+    sc = scenario_from_dict({**_minimal(), "plant": "mine"})
+    assert sc.plant == "mine" and sc.with_(plant="mine").plant == "mine"
+    plant = make_plant(sc)
+    assert made and plant is made[0]
+    msg = _error({**_minimal(), "plant": "theirs"})
+    assert msg.startswith("plant: 'theirs' is not allowed")
+    assert msg.endswith("choose one of quasistatic, mujoco, mine")
+
+
 def test_bad_segment_kind_lists_allowed_values() -> None:
     msg = _error({"task": {"segments": [{"kind": "spline", "length": 1.0}]}})
     assert msg.startswith("task.segments[0].kind:") and "line" in msg and "arc" in msg

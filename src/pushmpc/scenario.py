@@ -26,6 +26,7 @@ from pushmpc.model.params import ObjectParams, RobotParams, Segment
 from pushmpc.planning.errors import PlanningError
 from pushmpc.planning.planner import SearchSettings
 from pushmpc.planning.workspace import Workspace, WorkspaceError
+from pushmpc.plants import plant_names
 from pushmpc.plants.settings import MujocoSettings
 from pushmpc.uncertainty import Disturbance, FaultSettings, SensingSettings
 
@@ -89,7 +90,8 @@ class Scenario:
 
     name: str = _f("scenario", "name used in outputs; the default output folder is "
                    "runs/<slug of name> (pushmpc.outfolder.slug)", hi=1000)
-    plant: str = _f("quasistatic", "physics plant", choices=("quasistatic", "mujoco"))
+    plant: str = _f("quasistatic", "physics plant (or a name registered with "
+                    "pushmpc.register_plant)", choices=("quasistatic", "mujoco"))
     duration: float = _f(30.0, "simulated time of a path task; time limit of a goal task, which "
                          "ends when its last push is done (default for a goal task: "
                          "GOAL_DEFAULT_DURATION = 600 s) [s]", lo=0.01, hi=1e5)
@@ -292,8 +294,11 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             if meta.get("hi") is not None and len(value) > meta["hi"]:
                 raise ScenarioError(f"{full}: {len(value)} characters, at most {meta['hi']:g} "
                                     "allowed")
-            if meta.get("choices") and value not in meta["choices"]:
-                allowed = ", ".join(meta["choices"])
+            choices = meta.get("choices")
+            if cls is Scenario and name == "plant":  # the built-in plants and registered ones
+                choices = plant_names()
+            if choices and value not in choices:
+                allowed = ", ".join(choices)
                 raise ScenarioError(f"{full}: {_short(value)} is not allowed; choose one of "
                                     f"{allowed}")
             kwargs[name] = value
