@@ -7,10 +7,8 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from numpy.typing import ArrayLike
 
@@ -20,6 +18,15 @@ from pushmpc.model.params import RobotParams
 __all__ = ["plot_lateral", "plot_manipulation", "plot_no_plan", "plot_paths"]
 
 ROBOT_C, OBJECT_C, REF_C = "tab:blue", "tab:red", "goldenrod"
+
+
+def subplots(nrows: int = 1, ncols: int = 1, **fig_kw: Any) -> tuple[Figure, Any]:
+    """A figure and its axes, like ``pyplot.subplots`` but with no pyplot state: the figure is
+    a plain :class:`~matplotlib.figure.Figure`, written by ``fig.savefig`` (Agg for PNG)
+    whatever the backend, and freed with its last reference; matplotlib's backend is left as
+    the user set it."""
+    fig = Figure(**fig_kw)
+    return fig, fig.subplots(nrows, ncols)
 
 
 def _default_robot_size() -> tuple[float, float]:
@@ -45,7 +52,7 @@ def plot_paths(log: dict[str, Any], path: str | Path, *, size: tuple[float, floa
     """Robot (blue), object (red) and object reference (yellow) paths in the plane [m].
 
     ``robot_size``: body (length, width) of the outlines (default: :class:`RobotParams`'s)."""
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    fig, ax = subplots(figsize=(7, 4.5), dpi=120)
     ax.plot(log["ref_obj_x"], log["ref_obj_y"], color=REF_C, lw=2.5, label="reference (object)")
     ax.plot(log["robot_x"], log["robot_y"], color=ROBOT_C, lw=1.2, label="robot")
     ax.plot(log["obj_x"], log["obj_y"], color=OBJECT_C, lw=1.2, label="object")
@@ -66,13 +73,12 @@ def _finish(fig: Any, ax: Any, path: str | Path, xlabel: str, ylabel: str, title
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def plot_lateral(runs: Sequence[tuple[str, dict[str, Any]]], path: str | Path,
                  title: str = "") -> None:
     """The object's y position in Σ_r over time for several runs (paper's Fig. "ypos")."""
-    fig, ax = plt.subplots(figsize=(7, 3.2), dpi=120)
+    fig, ax = subplots(figsize=(7, 3.2), dpi=120)
     for label, log in runs:
         ax.plot(log["t"], log["rel_y"], lw=1.2, label=label)
     _finish(fig, ax, path, "t [s]", "object y in Σ_r [m]", title)
@@ -110,7 +116,7 @@ def _draw_plan(ax: Any, plan: Any) -> list[Any]:
     from pushmpc.planning.dubins import path_poses
     from pushmpc.planning.sweeps import push_robot_pieces
 
-    cmap = plt.get_cmap("tab10")
+    cmap = matplotlib.colormaps["tab10"]
     for k, p in enumerate(plan.pushes):
         q = path_poses(p.robot_start(), push_robot_pieces(p), 0.02)
         ox, oy = q[:, 0] + p.d * np.cos(q[:, 2]), q[:, 1] + p.d * np.sin(q[:, 2])
@@ -149,7 +155,7 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
     bounds = [0, *[i for i in range(1, n) if phase[i] != phase[i - 1]], n]
     styles = {"back": ("tab:gray", ":"), "around": ("tab:purple", "--"),
               "approach": ("tab:green", "-.")}
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    fig, ax = subplots(figsize=(8, 5.5), dpi=120)
     push_starts: list[int] = []
     for a, b in itertools.pairwise(bounds):
         kind = str(kinds[a])
@@ -206,7 +212,6 @@ def plot_manipulation(log: dict[str, Any], path: str | Path, size: tuple[float, 
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def _wall_segments(bounds: tuple[float, float, float, float]) -> dict[str, Any]:
@@ -237,7 +242,7 @@ def plot_no_plan(path: str | Path, workspace: Any, size: tuple[float, float],
     from pushmpc.planning.footprint import robot_footprint
     from pushmpc.planning.sweeps import rect_corners
 
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    fig, ax = subplots(figsize=(8, 5.5), dpi=120)
     handles = _draw_room(ax, workspace)
     named = set(blockers)
     for i, poly in enumerate(workspace.obstacles):
@@ -305,4 +310,3 @@ def plot_no_plan(path: str | Path, workspace: Any, size: tuple[float, float],
         ax.set_title(title, fontsize=9, wrap=True)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)

@@ -230,7 +230,7 @@ def _slug(path: str) -> str:
 def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[str]:
     """``success_<field>.png`` per swept field (success rate with its interval, and the
     primary metric of every run), and ``heatmap.png`` for a two-field grid."""
-    from pushmpc.viz import plt  # Agg backend
+    from pushmpc.viz import subplots  # no pyplot: the user's backend is left alone
 
     names: list[str] = []
     if not rows:
@@ -242,7 +242,7 @@ def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[s
         numeric = all(x is not None for _, x, _ in gs) and param in sweep.random and \
             sweep.random[param].kind != "choice"
         xs = [x if numeric else float(i) for i, (_, x, _) in enumerate(gs)]
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+        fig, (a1, a2) = subplots(1, 2, figsize=(10, 3.8))
         rate, lo, hi = [], [], []
         for _, _, part in gs:
             k, n = sum(r["success"] for r in part), len(part)
@@ -282,14 +282,13 @@ def write_figures(sweep: Sweep, rows: list[dict[str, Any]], out: Path) -> list[s
         fig.tight_layout()
         name = f"success_{_slug(param)}.png"
         fig.savefig(out / name, dpi=110)
-        plt.close(fig)
         names.append(name)
     if len(sweep.grid) == 2:
-        names.append(_heatmap(sweep, rows, out, plt))
+        names.append(_heatmap(sweep, rows, out, subplots))
     return names
 
 
-def _heatmap(sweep: Sweep, rows: list[dict[str, Any]], out: Path, plt: Any) -> str:
+def _heatmap(sweep: Sweep, rows: list[dict[str, Any]], out: Path, subplots: Any) -> str:
     import numpy as np
 
     p1, p2 = list(sweep.grid)
@@ -305,7 +304,7 @@ def _heatmap(sweep: Sweep, rows: list[dict[str, Any]], out: Path, plt: Any) -> s
             n[i, j] += 1
             k[i, j] += r["success"]
     rate = np.divide(k, n, out=np.full_like(k, np.nan), where=n > 0)
-    fig, ax = plt.subplots(figsize=(1.2 * len(l2) + 3, 0.7 * len(l1) + 2))
+    fig, ax = subplots(figsize=(1.2 * len(l2) + 3, 0.7 * len(l1) + 2))
     im = ax.imshow(rate, vmin=0.0, vmax=1.0, cmap="RdYlGn", aspect="auto")
     for i in range(len(l1)):
         for j in range(len(l2)):
@@ -318,7 +317,6 @@ def _heatmap(sweep: Sweep, rows: list[dict[str, Any]], out: Path, plt: Any) -> s
     ax.set_title(f"{sweep.name}: success rate", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "heatmap.png", dpi=110)
-    plt.close(fig)
     return "heatmap.png"
 
 
