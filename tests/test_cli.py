@@ -47,6 +47,40 @@ def test_run_writes_summary_log_and_figure(tmp_path, scenario, capsys):
     assert "final position error" in capsys.readouterr().out
 
 
+def test_in_memory_summary_has_the_status_of_summary_json(tmp_path, scenario, monkeypatch):
+    """``simulate(sc).summary`` starts with the ``status`` (and ``reason``) that ``pushmpc run``
+    writes to summary.json for the same scenario (#21), completed and failed."""
+    from pushmpc.plants.quasistatic import QuasiStaticPlant
+    from pushmpc.scenario import load_scenario
+    from pushmpc.simulation import simulate
+
+    def written(name: str) -> dict:
+        out = tmp_path / name
+        _exit_code(["run", str(scenario), "--out", str(out)])
+        return json.loads((out / "summary.json").read_text())
+
+    sc = load_scenario(scenario)
+    s = simulate(sc).summary
+    assert next(iter(s)) == "status" and s["status"] == written("ok")["status"] == "completed"
+    step = QuasiStaticPlant.step
+    steps = {"n": 0}
+
+    def failing_step(self, command):
+        steps["n"] += 1
+        if steps["n"] > 5:
+            raise TaskFailed("injected task failure")
+        return step(self, command)
+
+    monkeypatch.setattr(QuasiStaticPlant, "step", failing_step)
+    with pytest.raises(TaskFailed) as failed:
+        simulate(sc)
+    partial = failed.value.partial_result.summary
+    steps["n"] = 0
+    on_disk = written("failed")
+    assert (partial["status"], partial["reason"]) == (on_disk["status"], on_disk["reason"])
+    assert partial["status"] == "failed" and partial["reason"] == "injected task failure"
+
+
 def test_run_simulates_with_blas_on_one_thread_as_a_sweep_worker(tmp_path, scenario,
                                                                   monkeypatch):
     """``pushmpc run`` pins BLAS to one thread, like the sweep's workers, so that a run exported

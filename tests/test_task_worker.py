@@ -132,6 +132,7 @@ def test_inline_planning_is_bit_for_bit_the_code_without_a_worker() -> None:
     r = simulate(sc, policy=task)
     golden = json.loads(GOLDEN.read_text())
     got = _normalized(json.loads(json.dumps(r.summary)))
+    assert got.pop("status") == "completed"  # the summary's head since #21, not in the file
     assert _close(got, golden["summary"])
     assert r.summary["planning_jobs"] >= 1 and r.summary["planning_wait_s"] == 0.0
     assert not any(e["kind"].startswith("planning_") for e in task.events)

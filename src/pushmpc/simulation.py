@@ -68,6 +68,7 @@ __all__ = [
     "make_task",
     "path_reference",
     "push_dict",
+    "run_status",
     "simulate",
     "task_settings",
     "task_summary",
@@ -349,8 +350,10 @@ class SimulationResult:
     log: dict[str, NDArray[Any]]
     """One array per column of :data:`LOG_COLUMNS`."""
     summary: dict[str, Any]
-    """Metrics (:func:`pushmpc.experiments.metrics.summarize`; for a goal task also the plan,
-    the executed pushes, the phases and the final error against the goal)."""
+    """``status`` (``"completed"``, or ``"failed"`` with the ``reason``: the same as
+    ``summary.json``'s), then the metrics (:func:`pushmpc.experiments.metrics.summarize`; for a
+    goal task also the plan, the executed pushes, the phases and the final error against the
+    goal)."""
     final_measurement: Measurement
     policy: Policy
     wall_time_s: float
@@ -424,9 +427,8 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
                                    f"(phase {getattr(policy, 'phase', '?')})")
     except TaskFailed as exc:
         if meas is not None and len(logger):
-            res = _result(sc, logger, policy, meas, time.perf_counter() - t0, world,
-                          partial=True)
-            exc.partial_result = replace(res, failure=str(exc))  # type: ignore[attr-defined]
+            exc.partial_result = _result(  # type: ignore[attr-defined]
+                sc, logger, policy, meas, time.perf_counter() - t0, world, failure=str(exc))
         raise
     finally:
         world.detach(policy)
@@ -438,8 +440,10 @@ def simulate(sc: Scenario, *, plant: Plant | None = None, policy: Policy | None 
 
 
 def _result(sc: Scenario, logger: RunLogger, policy: Policy, meas: Measurement, wall: float,
-            world: Perturbations, partial: bool = False) -> SimulationResult:
-    """Log arrays and summary of a run (``partial``: of a failed run, never raising)."""
+            world: Perturbations, failure: str | None = None) -> SimulationResult:
+    """Log arrays and summary of a run (``failure``: why it could not finish; then never
+    raising). The summary starts with ``status`` (and ``reason``) as in ``summary.json``."""
+    partial = failure is not None
     log = logger.arrays()
     try:
         with warnings.catch_warnings():  # e.g. NaN slack of every step when every QP failed
@@ -454,7 +458,14 @@ def _result(sc: Scenario, logger: RunLogger, policy: Policy, meas: Measurement, 
     injected = world.summary()
     if injected:
         summary["perturbations"] = injected
-    return SimulationResult(sc, log, summary, meas, policy, wall)
+    summary = {**run_status(failure), **summary}
+    return SimulationResult(sc, log, summary, meas, policy, wall, failure=failure)
+
+
+def run_status(failure: str | None) -> dict[str, Any]:
+    """The head of a run's summary: ``status`` ``"completed"``, or ``"failed"`` with the
+    ``reason`` (``SimulationResult.failure``); ``summary.json`` starts with it too."""
+    return {"status": "failed", "reason": failure} if failure else {"status": "completed"}
 
 
 def task_summary(task: ManipulationTask, log: dict[str, NDArray[Any]],

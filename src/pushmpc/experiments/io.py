@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from pushmpc.simulation import LOG_COLUMNS, SimulationResult
+from pushmpc.simulation import LOG_COLUMNS, SimulationResult, run_status
 
 __all__ = ["json_safe", "non_finite_fields", "strict_json", "write_json", "write_log_csv",
            "write_run"]
@@ -90,12 +90,10 @@ def write_run(result: SimulationResult, out: Path, extra: dict[str, Any] | None 
 
     sc = result.scenario
     failure = getattr(result, "failure", None)
-    status: dict[str, Any] = {"status": "failed" if failure else "completed"}
-    if failure:
-        status["reason"] = failure
+    status = run_status(failure)  # result.summary's own, unless the result was made elsewhere
     summary = {**status, "scenario": sc.name, "plant": sc.plant,
                "pushing_constraint": sc.controller.pushing_constraint,
-               "wall_time_s": result.wall_time_s, **result.summary}
+               "wall_time_s": result.wall_time_s, **result.summary, **status}
     if extra:
         summary.update(extra)
     write_json(out / "summary.json", summary)
