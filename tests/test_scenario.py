@@ -135,6 +135,27 @@ def test_scenario_is_frozen() -> None:
     assert sc2.duration == 5.0 and sc.duration == 30.0
 
 
+def test_with_validates_as_loading_does() -> None:
+    # The same one-line error as the value in a file (#21): a negative duration was accepted
+    # and only failed later, as a TaskTimeoutError of the path task.
+    sc = scenario_from_dict(_minimal())
+    with pytest.raises(ScenarioError) as in_file:
+        scenario_from_dict({**_minimal(), "duration": -5.0})
+    with pytest.raises(ScenarioError) as in_with:
+        sc.with_(duration=-5.0)
+    assert str(in_with.value) == str(in_file.value)
+    assert str(in_with.value).startswith("duration: -5.0 is out of range")
+    with pytest.raises(ScenarioError, match=r"^controller\.horizon: 1 is out of range"):
+        sc.with_(controller=dataclasses.replace(sc.controller, horizon=1))
+    with pytest.raises(ScenarioError, match=r"^true_object\.mass: -1\.0 is out of range"):
+        sc.with_(true_object=(("mass", -1.0),))
+    with pytest.raises(ScenarioError, match=r"^disturbances\[0\]\.time: .* after the end"):
+        shove = {"time": 4.0, "object_shift": [0.01, 0.0, 0.0]}
+        scenario_from_dict({**_minimal(), "disturbances": [shove]}).with_(duration=2.0)
+    ok = sc.with_(duration=2.0, seed=7, true_object=(("mass", 3.0),))
+    assert (ok.duration, ok.seed, ok.plant_object.mass) == (2.0, 7, 3.0)
+
+
 def test_input_dict_not_mutated() -> None:
     data = _minimal()
     scenario_from_dict(data)
@@ -229,6 +250,31 @@ def test_bad_choice_lists_allowed_values(path: str, value: str, allowed: list[st
     assert msg.startswith(f"{path}:") and repr(value) in msg
     for a in allowed:
         assert a in msg
+
+
+def test_registered_plant_is_a_scenario_plant(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A plant added with pushmpc.register_plant is a scenario's plant (#21); the registry is
+    # restored after the test.
+    import pushmpc
+    from pushmpc import plants
+    from pushmpc.plants.quasistatic import QuasiStaticPlant
+    from pushmpc.simulation import make_plant
+
+    monkeypatch.setattr(plants, "_REGISTRY", dict(plants._REGISTRY))
+    made: list[QuasiStaticPlant] = []
+
+    def factory(*args, **kwargs) -> QuasiStaticPlant:
+        made.append(QuasiStaticPlant(*args, **kwargs))
+        return made[-1]
+
+    pushmpc.register_plant("mine", factory)
+    sc = scenario_from_dict({**_minimal(), "plant": "mine"})
+    assert sc.plant == "mine" and sc.with_(plant="mine").plant == "mine"
+    plant = make_plant(sc)
+    assert made and plant is made[0]
+    msg = _error({**_minimal(), "plant": "theirs"})
+    assert msg.startswith("plant: 'theirs' is not allowed")
+    assert msg.endswith("choose one of quasistatic, mujoco, mine")
 
 
 def test_bad_segment_kind_lists_allowed_values() -> None:
