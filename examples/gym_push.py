@@ -35,8 +35,10 @@ def run_episode(env: pushmpc.envs.PushEnv, seed: int, policy: str) -> dict[str, 
     ctrl = None
     if policy.startswith("mpc"):
         sc = env.scenario  # the nominal model, not the drawn one
-        if policy == "mpc-object-feedback":  # our extension: steer the measured package
-            sc = sc.with_(controller=replace(sc.controller, object_feedback=True))
+        # "mpc" is the paper's method (object feedback off, whatever the default); the
+        # extension steers the measured package
+        sc = sc.with_(controller=replace(sc.controller,
+                                         object_feedback=policy == "mpc-object-feedback"))
         ctrl = pushmpc.make_controller(sc)
         ctrl.reset(*env.command)
     total, steps, t0 = 0.0, 0, time.perf_counter()

@@ -197,3 +197,20 @@ def test_observation_is_the_same_in_a_rotated_room():
         a = rng.uniform(-0.6, 0.6, 2)
         obs = [env.step(a)[0] for env in envs]
         np.testing.assert_allclose(obs[1], obs[0], atol=1e-8)
+
+
+def test_example_mpc_policy_is_the_papers_method():
+    """examples/gym_push.py: "mpc" is the paper's controller (object feedback off, although the
+    default is on) and so differs from "mpc-object-feedback" on the same seeded episode."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "gym_push.py"
+    spec = importlib.util.spec_from_file_location("gym_push_example", path)
+    assert spec is not None and spec.loader is not None
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    env = PushEnv(scenario_from_dict(SHORT), uncertainty=Uncertainty())
+    paper, ours = (ex.run_episode(env, 1, p) for p in ("mpc", "mpc-object-feedback"))
+    assert paper["return"] != ours["return"]
+    assert abs(paper["final_error_m"] - ours["final_error_m"]) > 1e-6

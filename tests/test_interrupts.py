@@ -1,4 +1,4 @@
-"""Ctrl-C and SIGTERM are never lost (CI failure of stop 16).
+"""Ctrl-C and SIGTERM are never lost, even when they arrive inside a C callback.
 
 A SIGTERM that arrived while numba's LLVM object cache was writing its files ran the handler
 inside that ctypes callback: the ``Terminated`` it raised was printed as "Exception ignored" and
