@@ -208,3 +208,22 @@ def test_a_goal_tasks_plant_is_the_true_package_at_the_plans_start(monkeypatch) 
     assert calls == []  # no second planning
     np.testing.assert_allclose(m.robot_pose, task.robot_start, atol=1e-12)
     np.testing.assert_allclose(m.object_pose, task.start, atol=1e-12)
+
+
+def test_room_run_without_a_plan_is_a_result_not_an_abort(tmp_path, monkeypatch):
+    """`pushmpc reproduce`'s run of the paper's task inside the 4 × 3 m room: when the planner
+    finds no plan within its budget, the room row records the one-line reason (the
+    reproduction goes on and its report says so) instead of ending the whole command."""
+    import pushmpc.experiments.manipulation as manip
+    from pushmpc.planning import PlanningError
+
+    def no_plan(sc, *a, **k):
+        raise PlanningError("no plan found within the budget planner.time_budget_s = 3 s",
+                            kind="budget")
+
+    monkeypatch.setattr(manip, "simulate", no_plan)
+    room = manip._room_run(tmp_path, "quasistatic")
+    assert room["failed"] and room["kind"] == "budget"
+    assert room["reason"].startswith("no plan found within the budget")
+    assert room["bounds"] == list(manip.PAPER_ROOM)
+    assert not (tmp_path / "manipulation_room.png").exists()

@@ -20,6 +20,7 @@ from typing import Any
 
 from pushmpc.control.settings import MPCSettings
 from pushmpc.experiments.io import write_log_csv
+from pushmpc.interfaces import TaskFailed
 from pushmpc.planning.planner import SearchSettings
 from pushmpc.planning.workspace import Workspace
 from pushmpc.progress import Progress
@@ -149,7 +150,11 @@ def _room_run(out: Path, plant: str) -> dict[str, Any]:
     sc = manipulation_scenario(plant=plant, name="manipulation-room",
                                workspace=Workspace(bounds=PAPER_ROOM),
                                planner=SearchSettings(mode="auto"))
-    res = simulate(sc)
+    try:
+        res = simulate(sc)
+    except TaskFailed as exc:  # e.g. no plan within the budget: a result of the report
+        return {"bounds": list(PAPER_ROOM), "failed": True, "reason": str(exc),
+                "kind": getattr(exc, "kind", None)}
     task = res.task
     assert task is not None
     s = res.summary

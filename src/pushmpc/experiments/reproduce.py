@@ -169,7 +169,10 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
         L.append(f"| complete task ≤ 1.0° | {manip['final_orientation_error_deg']:.2f}° | "
                  f"{'yes' if manip['final_orientation_error_deg'] <= 1.0 else '**no**'} |")
         room = manip.get("room")
-        if room:
+        if room and room.get("failed"):
+            L.append(f"| complete task in a 4 × 3 m room ≤ 0.01 m, ≤ 1.0° | not run: "
+                     f"{room['reason']} | **no** |")
+        elif room:
             met = (room["final_position_error_m"] <= 0.01
                    and room["final_orientation_error_deg"] <= 1.0)
             L.append(f"| complete task in a 4 × 3 m room ≤ 0.01 m, ≤ 1.0° | "
@@ -260,7 +263,10 @@ def _report(out: Path, rows: list[dict[str, Any]], fb_rows: list[dict[str, Any]]
                  "the package by π takes long arcs; the paper does not give its friction, so "
                  "its (more compact) paths are not reproducible exactly.\n")
         room = manip.get("room")
-        if room:
+        if room and room.get("failed"):
+            L.append(f"Inside the 4 × 3 m room {room['bounds']} the planner finds no plan for "
+                     f"the same task: {room['reason']}.\n")
+        elif room:
             L.append("![complete manipulation in a 4 × 3 m room](manipulation_room.png)\n")
             L.append(f"Inside the 4 × 3 m room {room['bounds']} the same task takes "
                      f"{room['pushes']} pushes ({', '.join(room['faces'])}), "
