@@ -244,7 +244,7 @@ def test_replans_do_not_stop_the_cmd_vel_stream(ros, tmp_path):
     obs.clear()
     rospy.set_param("/use_sim_time", False)
     scen = tmp_path / "goal.toml"
-    scen.write_text(GOAL.format(duration=45.0))
+    scen.write_text(GOAL.format(duration=90.0))  # the plan takes about 54 s
     Ts = pushmpc.load_scenario(scen).controller.Ts
     sim = core.start("sim", str(scen), "--out", str(tmp_path / "sim"), out=tmp_path / "sim.txt")
     time.sleep(1.0)

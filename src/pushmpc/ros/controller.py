@@ -289,11 +289,9 @@ def control_loop(sc: Scenario, out: Path, make_node: Callable[[PoseBuffer], Cont
               if sc.task.goal is not None else make_policy(sc))
     _warm_up(sc)
     goal_task = sc.task.goal is not None
-    if goal_task:
-        max_duration = getattr(getattr(policy, "settings", None), "max_duration", sc.duration)
-        n = round(max_duration / Ts) + 2
-    else:
-        n = round(sc.duration / Ts) + 1
+    # the scenario's duration is the time limit of a goal task too, as in simulate (the
+    # executive's own max_duration is a backstop far beyond it)
+    n = round(sc.duration / Ts) + (2 if goal_task else 1)
 
     latest = PoseBuffer(time.time)
     node = make_node(latest)
