@@ -31,7 +31,7 @@ scenario = "base.toml"
 seeds = 12
 success = { final_position_error_m = 0.01 }
 [grid]
-"object.mass" = [2.5, 1.5]                       # not sorted: the file's order is kept
+"object.mass" = [2.5, 1.5]                       # not sorted: groups and axes sort numbers
 "controller.object_feedback" = [true, false]
 [random]
 "sensing.delay_steps" = { choice = [2, 0, 1] }
@@ -69,15 +69,17 @@ def test_labels_are_exact() -> None:
         ["true", "false", "0.1", "3", "x", "[0.5, true, [1, 2.0]]"]
 
 
-def test_grid_and_choice_groups_partition_the_runs_in_the_files_order(sweep) -> None:
+def test_grid_and_choice_groups_partition_the_runs_numbers_sorted(sweep) -> None:
+    """Numeric grid values and choices by value (2.5, 1.5 in the file: 1.5 first), so a
+    figure's axis reads in order; booleans in the file's order."""
     rows = _rows(sweep)
-    for param, order in (("object.mass", ["2.5", "1.5"]),
+    for param, order in (("object.mass", ["1.5", "2.5"]),
                          ("controller.object_feedback", ["true", "false"]),
                          ("sensing.delay_steps", None)):
         gs = groups(sweep, rows, param)
         labels = [g[0] for g in gs]
-        if order is None:  # a choice: the file's order, of the values drawn
-            order = [v for v in ("2", "0", "1") if v in {label(r[param]) for r in rows}]
+        if order is None:  # a choice of numbers: by value, of the values drawn
+            order = [v for v in ("0", "1", "2") if v in {label(r[param]) for r in rows}]
         assert labels == order
         assert sorted(id(r) for g in gs for r in g[2]) == sorted(id(r) for r in rows)
         for lab, x, part in gs:
@@ -86,10 +88,12 @@ def test_grid_and_choice_groups_partition_the_runs_in_the_files_order(sweep) -> 
             assert x == want and (x is None or type(x) is float)
 
 
-def test_grid_groups_of_a_value_outside_the_file_go_last(sweep) -> None:
+def test_grid_groups_of_a_value_outside_the_file_sort_in_by_value(sweep) -> None:
     rows = _rows(sweep)
     rows[0] = {**rows[0], "object.mass": 9.0}  # e.g. a row of an edited sweep file
-    assert [g[0] for g in groups(sweep, rows, "object.mass")] == ["2.5", "1.5", "9.0"]
+    assert [g[0] for g in groups(sweep, rows, "object.mass")] == ["1.5", "2.5", "9.0"]
+    rows[0] = {**rows[0], "object.mass": 0.5}  # a number sorts in by value
+    assert [g[0] for g in groups(sweep, rows, "object.mass")] == ["0.5", "1.5", "2.5"]
 
 
 def test_continuous_fields_are_five_contiguous_quantile_bins(sweep) -> None:

@@ -82,9 +82,10 @@ def _is_real(value: Any) -> bool:
 def groups(sweep: Sweep, rows: list[dict[str, Any]],
            param: str) -> list[tuple[str, float | None, list[dict[str, Any]]]]:
     """Rows grouped by one swept field: ``(label, x, rows)`` per grid value or ``choice``
-    (in the file's order), or per quantile bin of a continuous ``[random]`` field (x = bin
-    centre; one group per value when there are at most five distinct values; a vector by its
-    first element). ``x`` is None for a non-numeric value."""
+    (numbers by value, other values in the file's order), or per quantile bin of a
+    continuous ``[random]`` field (x = bin centre; one group per value when there are at most
+    five distinct values; a vector by its first element). ``x`` is None for a non-numeric
+    value."""
     spec = sweep.random.get(param)
     if param in sweep.grid or (spec is not None and spec.kind == "choice"):
         values = sweep.grid[param] if param in sweep.grid else list(spec.args)  # type: ignore
@@ -96,8 +97,11 @@ def groups(sweep: Sweep, rows: list[dict[str, Any]],
                 seen[lab] = []
                 order.append((lab, row[param]))
             seen[lab].append(row)
-        rank = {label(v): i for i, v in enumerate(values)}
-        order.sort(key=lambda t: rank.get(t[0], len(rank)))
+        if all(_is_real(v) for _, v in order):  # numbers: by value, so the axis reads left
+            order.sort(key=lambda t: float(t[1]))  # to right whatever the file's order
+        else:  # labels (booleans, strings, vectors): the file's order, unknown values last
+            rank = {label(v): i for i, v in enumerate(values)}
+            order.sort(key=lambda t: rank.get(t[0], len(rank)))
         return [(lab, float(v) if _is_real(v) else None, seen[lab]) for lab, v in order]
     by_value: dict[float, list[dict[str, Any]]] = {}
     first = False  # a vector (``scale`` of a vector field): binned by its first element
