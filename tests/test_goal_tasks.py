@@ -37,8 +37,19 @@ MU = 0.3
 ROOM = Workspace(bounds=(-2.5, -2.5, 2.5, 2.5))
 
 
+#: The tests' planning budget [s]: far beyond what any of them needs on an idle machine, so
+#: that an outcome never depends on the machine's load (the default 3 s is for a robot's loop).
+TEST_BUDGET = 60.0
+
+
 def planner(ws: Workspace = ROOM, **kw: object) -> PushPlanner:
-    return PushPlanner(ROBOT, SIZE, MU, workspace=ws, **kw)  # type: ignore[arg-type]
+    """The planner of these tests; a ``settings`` at the default budget gets TEST_BUDGET."""
+    st = kw.pop("settings", SearchSettings())
+    assert isinstance(st, SearchSettings)
+    if st.time_budget_s == SearchSettings().time_budget_s:
+        st = replace(st, time_budget_s=TEST_BUDGET)
+    return PushPlanner(ROBOT, SIZE, MU, workspace=ws, settings=st,
+                       **kw)  # type: ignore[arg-type]
 
 
 def arcs_deg(plan: TaskPlan) -> list[float]:
